@@ -1,0 +1,158 @@
+"""``flagsim-bench``: measure on this machine what the solver costs.
+
+    flagsim-bench kernel            # pairs/s of the regularized Stokes kernel (u and w)
+    flagsim-bench kernel --numpy    # ... and of a plain vectorized-numpy version, side by side
+
+Prints a Markdown table of medians over repeats; docs/performance.md quotes it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import statistics
+import time
+
+import numba
+import numpy as np
+
+from flagsim.kernels.stokes import rs_u_soa, rs_uw_soa
+
+
+def numpy_uw(t, s, g, m, eps, mu):
+    """The same sums as the kernel in plain vectorized numpy: the baseline to beat."""
+    x = t[:, None, :] - s[None, :, :]
+    r2 = np.einsum("ijk,ijk->ij", x, x)
+    e2 = eps * eps
+    ir = 1.0 / np.sqrt(r2 + e2)
+    ir3 = ir**3
+    ir5 = ir3 * ir * ir
+    ir7 = ir5 * ir * ir
+    gx = np.einsum("ijk,jk->ij", x, g)
+    mx = np.einsum("ijk,jk->ij", x, m)
+    c = ((r2 + 2.5 * e2) * ir5)[..., None]
+    u = ((r2 + 2 * e2) * ir3)[..., None] * g + (gx * ir3)[..., None] * x + c * np.cross(m, x)
+    w = (
+        c * np.cross(g, x)
+        + ((2.5 * e2 * e2 - 1.75 * e2 * r2 - 0.5 * r2 * r2) * ir7)[..., None] * m
+        + ((1.5 * r2 + 5.25 * e2) * ir7 * mx)[..., None] * x
+    )
+    k = 1.0 / (8 * np.pi * mu)
+    return k * u.sum(1), k * w.sum(1)
+
+
+def _median_time(fn, repeats: int, min_time: float = 0.2) -> float:
+    fn()  # compile / warm caches
+    times = []
+    for _ in range(repeats):
+        n, t0 = 0, time.perf_counter()
+        while True:
+            fn()
+            n += 1
+            el = time.perf_counter() - t0
+            if el >= min_time:
+                break
+        times.append(el / n)
+    return statistics.median(times)
+
+
+def bench_kernel(sizes=(303, 1212, 4000), repeats: int = 7, with_numpy: bool = False) -> list[dict]:
+    """Pairs per second for n targets = n sources (the self-interaction of n nodes)."""
+    rng = np.random.default_rng(0)
+    rows = []
+    for n in sizes:
+        x = np.ascontiguousarray(rng.random((3, n)) * 10)
+        g = np.ascontiguousarray(rng.normal(size=(3, n)))
+        m = np.ascontiguousarray(rng.normal(size=(3, n)))
+        out6, out3 = np.empty((6, n)), np.empty((3, n))
+        t_uw = _median_time(lambda: rs_uw_soa(x, x, g, m, 0.105, 1e-6, out6), repeats)  # noqa: B023
+        t_u = _median_time(lambda: rs_u_soa(x, x, g, m, 0.105, 1e-6, out3), repeats)  # noqa: B023
+        row = {"n": n, "pairs": n * n, "uw_pairs_per_s": n * n / t_uw, "u_pairs_per_s": n * n / t_u}
+        if with_numpy and n <= 1212:
+            xt, gt, mt = x.T.copy(), g.T.copy(), m.T.copy()
+            t_np = _median_time(lambda: numpy_uw(xt, xt, gt, mt, 0.105, 1e-6), 3)  # noqa: B023
+            row["numpy_pairs_per_s"] = n * n / t_np
+        rows.append(row)
+    return rows
+
+
+@numba.njit(parallel=True, fastmath=True, cache=True)
+def _fma_chains(a, n):  # pragma: no cover - compiled
+    out = np.empty(a.shape[0])
+    for t in numba.prange(a.shape[0]):
+        x0, x1, x2, x3, x4, x5 = a[t, 0], a[t, 1], a[t, 2], a[t, 3], a[t, 4], a[t, 5]
+        x6, x7, x8, x9, x10, x11 = a[t, 6], a[t, 7], a[t, 8], a[t, 9], a[t, 10], a[t, 11]
+        b, c = 0.999999, 1e-9
+        for _ in range(n):
+            x0 = x0 * b + c
+            x1 = x1 * b + c
+            x2 = x2 * b + c
+            x3 = x3 * b + c
+            x4 = x4 * b + c
+            x5 = x5 * b + c
+            x6 = x6 * b + c
+            x7 = x7 * b + c
+            x8 = x8 * b + c
+            x9 = x9 * b + c
+            x10 = x10 * b + c
+            x11 = x11 * b + c
+        out[t] = x0 + x1 + x2 + x3 + x4 + x5 + x6 + x7 + x8 + x9 + x10 + x11
+    return out
+
+
+def bench_peak(repeats: int = 5) -> list[dict]:
+    """Scalar fused multiply-add throughput over all threads (12 independent chains each).
+
+    x86 cores retire two scalar FMAs per cycle, so this gives the clock; the float64 vector
+    peak is that times the SIMD lanes per FMA pipe (2 on AMD Zen 1's 128-bit units, 4 with
+    full 256-bit AVX2 units).
+    """
+    a = np.random.default_rng(0).random((64, 12))
+    n = 1_000_000
+    t = _median_time(lambda: _fma_chains(a, n), repeats)
+    fma_per_s = 64 * 12 * n / t
+    return [{"scalar_fma_per_s": fma_per_s,
+             "clock_GHz_if_2_fma_per_cycle": fma_per_s / 2 / numba.get_num_threads() / 1e9}]
+
+
+def _table(rows: list[dict]) -> str:
+    cols = list(dict.fromkeys(k for r in rows for k in r))
+    head = "| " + " | ".join(cols) + " |\n|" + "---|" * len(cols) + "\n"
+    body = "".join(
+        "| "
+        + " | ".join(
+            f"{r[c]:.3g}" if isinstance(r.get(c), float) else str(r.get(c, "")) for c in cols
+        )
+        + " |\n"
+        for r in rows
+    )
+    return head + body
+
+
+def main(argv: list[str] | None = None) -> None:
+    p = argparse.ArgumentParser(
+        prog="flagsim-bench",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    sub = p.add_subparsers(dest="what", required=True)
+    k = sub.add_parser("kernel", help="regularized Stokes kernel throughput")
+    k.add_argument("--numpy", action="store_true", help="also time the plain-numpy sums")
+    k.add_argument("--sizes", type=int, nargs="+", default=[303, 1212, 4000])
+    k.add_argument("--repeats", type=int, default=7)
+    sub.add_parser("peak", help="scalar FMA throughput (to infer the clock and FLOP peak)")
+    args = p.parse_args(argv)
+
+    print(
+        f"# {platform.processor() or platform.machine()}, {os.cpu_count()} cpus, "
+        f"numba {numba.__version__} ({numba.get_num_threads()} threads), numpy {np.__version__}"
+    )
+    if args.what == "kernel":
+        print(_table(bench_kernel(tuple(args.sizes), args.repeats, args.numpy)))
+    elif args.what == "peak":
+        print(_table(bench_peak()))
+
+
+if __name__ == "__main__":
+    main()

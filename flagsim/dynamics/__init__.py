@@ -1,0 +1,1 @@
+"""The right-hand side (state -> velocities) and the time steppers."""

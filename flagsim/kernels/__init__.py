@@ -1,0 +1,1 @@
+"""Bottom layer: pure Numba functions on arrays (no config objects, no I/O)."""

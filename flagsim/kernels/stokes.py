@@ -1,0 +1,153 @@
+"""Regularized Stokeslet, rotlet and dipole sums for the blob of Eq. (15).
+
+Blob psi_eps(r) = 15 eps^4 / (8 pi (r^2 + eps^2)^(7/2)).  With x = target - source,
+r = |x| and R^2 = r^2 + eps^2, a force g and a torque m applied *to the fluid* at a
+source give at the target (Cortez, Fauci & Medovikov 2005; Olson, Lim & Cortez 2013):
+
+    u = [ (r^2 + 2 eps^2) g + (g.x) x ] / R^3                      (Stokeslet)
+      + (r^2 + 5/2 eps^2) / R^5  (m x x)                            (rotlet)
+    w = (r^2 + 5/2 eps^2) / R^5  (g x x)                            (1/2 curl Stokeslet)
+      + (5/2 eps^4 - 7/4 eps^2 r^2 - 1/2 r^4) / R^7  m
+      + (3/2 r^2 + 21/4 eps^2) / R^7  (m.x) x                       (1/2 curl rotlet)
+
+all times 1/(8 pi mu).  Units: positions and eps in um, g in g um/s^2, m in g um^2/s^2,
+mu in g/(um s); u in um/s, w in rad/s.
+
+The sums are laid out structure-of-arrays (one contiguous array per component) so that
+LLVM vectorizes the inner loop over sources; targets are split over threads.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+_JIT = dict(fastmath=True, boundscheck=False, error_model="numpy", cache=True)
+# Below this many source-target pairs a thread-pool launch costs more than it saves.
+PARALLEL_PAIRS = 40_000
+
+
+@nb.njit(**_JIT)
+def _uw_row(i, t, s, g, m, e2, scale, out):  # pragma: no cover - compiled
+    """out[:, i] <- u (0:3) and w (3:6) at target i from every source."""
+    e4 = e2 * e2
+    xi = t[0, i]
+    yi = t[1, i]
+    zi = t[2, i]
+    sx, sy, sz = s[0], s[1], s[2]
+    gx, gy, gz = g[0], g[1], g[2]
+    mx, my, mz = m[0], m[1], m[2]
+    ux = 0.0
+    uy = 0.0
+    uz = 0.0
+    wx = 0.0
+    wy = 0.0
+    wz = 0.0
+    for j in range(sx.size):
+        dx = xi - sx[j]
+        dy = yi - sy[j]
+        dz = zi - sz[j]
+        r2 = dx * dx + dy * dy + dz * dz
+        ir = 1.0 / math.sqrt(r2 + e2)
+        ir2 = ir * ir
+        ir3 = ir2 * ir
+        ir5 = ir3 * ir2
+        ir7 = ir5 * ir2
+        fx = gx[j]
+        fy = gy[j]
+        fz = gz[j]
+        qx = mx[j]
+        qy = my[j]
+        qz = mz[j]
+        a = (r2 + 2.0 * e2) * ir3
+        b = (fx * dx + fy * dy + fz * dz) * ir3
+        c = (r2 + 2.5 * e2) * ir5
+        d1 = (2.5 * e4 - 1.75 * e2 * r2 - 0.5 * r2 * r2) * ir7
+        d2 = (1.5 * r2 + 5.25 * e2) * ir7 * (qx * dx + qy * dy + qz * dz)
+        ux += a * fx + b * dx + c * (qy * dz - qz * dy)
+        uy += a * fy + b * dy + c * (qz * dx - qx * dz)
+        uz += a * fz + b * dz + c * (qx * dy - qy * dx)
+        wx += c * (fy * dz - fz * dy) + d1 * qx + d2 * dx
+        wy += c * (fz * dx - fx * dz) + d1 * qy + d2 * dy
+        wz += c * (fx * dy - fy * dx) + d1 * qz + d2 * dz
+    out[0, i] = ux * scale
+    out[1, i] = uy * scale
+    out[2, i] = uz * scale
+    out[3, i] = wx * scale
+    out[4, i] = wy * scale
+    out[5, i] = wz * scale
+
+
+@nb.njit(**_JIT)
+def _u_row(i, t, s, g, m, e2, scale, out):  # pragma: no cover - compiled
+    """out[:, i] <- u at target i (Stokeslet + rotlet) from every source."""
+    xi = t[0, i]
+    yi = t[1, i]
+    zi = t[2, i]
+    sx, sy, sz = s[0], s[1], s[2]
+    gx, gy, gz = g[0], g[1], g[2]
+    mx, my, mz = m[0], m[1], m[2]
+    ux = 0.0
+    uy = 0.0
+    uz = 0.0
+    for j in range(sx.size):
+        dx = xi - sx[j]
+        dy = yi - sy[j]
+        dz = zi - sz[j]
+        r2 = dx * dx + dy * dy + dz * dz
+        ir = 1.0 / math.sqrt(r2 + e2)
+        ir3 = ir * ir * ir
+        a = (r2 + 2.0 * e2) * ir3
+        b = (gx[j] * dx + gy[j] * dy + gz[j] * dz) * ir3
+        c = (r2 + 2.5 * e2) * ir3 * ir * ir
+        ux += a * gx[j] + b * dx + c * (my[j] * dz - mz[j] * dy)
+        uy += a * gy[j] + b * dy + c * (mz[j] * dx - mx[j] * dz)
+        uz += a * gz[j] + b * dz + c * (mx[j] * dy - my[j] * dx)
+    out[0, i] = ux * scale
+    out[1, i] = uy * scale
+    out[2, i] = uz * scale
+
+
+# Separate serial and threaded entry points (Numba's cache keys on the function, so one
+# function compiled both ways would share a cache entry).
+@nb.njit(parallel=True, **_JIT)
+def _uw_threaded(t, s, g, m, e2, scale, out):  # pragma: no cover - compiled
+    for i in nb.prange(t.shape[1]):
+        _uw_row(i, t, s, g, m, e2, scale, out)
+
+
+@nb.njit(**_JIT)
+def _uw_serial(t, s, g, m, e2, scale, out):  # pragma: no cover - compiled
+    for i in range(t.shape[1]):
+        _uw_row(i, t, s, g, m, e2, scale, out)
+
+
+@nb.njit(parallel=True, **_JIT)
+def _u_threaded(t, s, g, m, e2, scale, out):  # pragma: no cover - compiled
+    for i in nb.prange(t.shape[1]):
+        _u_row(i, t, s, g, m, e2, scale, out)
+
+
+@nb.njit(**_JIT)
+def _u_serial(t, s, g, m, e2, scale, out):  # pragma: no cover - compiled
+    for i in range(t.shape[1]):
+        _u_row(i, t, s, g, m, e2, scale, out)
+
+
+def rs_uw_soa(t, s, g, m, eps: float, mu: float, out) -> None:
+    """u and w at targets t (3, n) from forces g, torques m at sources s (3, m) into out (6, n)."""
+    big = t.shape[1] * s.shape[1] >= PARALLEL_PAIRS
+    (_uw_threaded if big else _uw_serial)(t, s, g, m, eps * eps, 1.0 / (8.0 * math.pi * mu), out)
+
+
+def rs_u_soa(t, s, g, m, eps: float, mu: float, out) -> None:
+    """Velocity only at targets t (3, n) into out (3, n)."""
+    big = t.shape[1] * s.shape[1] >= PARALLEL_PAIRS
+    (_u_threaded if big else _u_serial)(t, s, g, m, eps * eps, 1.0 / (8.0 * math.pi * mu), out)
+
+
+def soa(a: np.ndarray) -> np.ndarray:
+    """(n, 3) -> contiguous float64 (3, n)."""
+    return np.ascontiguousarray(np.asarray(a, dtype=np.float64).T)

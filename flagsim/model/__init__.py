@@ -1,0 +1,1 @@
+"""Middle layer: what is simulated (forms, flagella, motors, the packed scene)."""

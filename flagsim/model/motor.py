@@ -1,0 +1,57 @@
+"""The rotary motor tethered at the base of each flagellum, Eqs. (3)-(5).
+
+Convention (paper text, not its Eqs. 3-4 read literally): rate > 0 is counterclockwise
+(CCW) seen from the filament looking at the motor, i.e. a right-handed turn about the
+motor axis D^3, which points from the motor into the filament.  Eqs. (3)-(4) as printed,
+D^1 = (cos 2 pi w t, -sin 2 pi w t, 0), turn the triad the other way; we use
+D^1 = (cos 2 pi w t, +sin 2 pi w t, 0), D^2 = (-sin 2 pi w t, cos 2 pi w t, 0) for the
+default axis +z.  With it a left-handed (normal) filament turned CCW pumps fluid away
+from the motor, as E. coli's bundle does (see docs/modelling.md).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Motor:
+    """A motor tethered at ``position`` (um) turning at ``rate`` (Hz) about ``axis``.
+
+    ``tether_reaction_on_fluid``: if True the motor node's elastic load (the reaction the
+    tether takes up) is spread into the fluid like any other node's, so the flagellum
+    exerts no net force or torque on the fluid; if False the tether absorbs it and the
+    fluid feels the motor's net thrust and torque.
+    """
+
+    position: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    axis: tuple[float, float, float] = (0.0, 0.0, 1.0)
+    rate: float = 100.0
+    tether_reaction_on_fluid: bool = True
+
+    def angle(self, t: float) -> float:
+        """Motor angle (rad) turned since t = 0."""
+        return 2.0 * math.pi * self.rate * t
+
+
+def rotation_matrix(axis: np.ndarray, angle: float) -> np.ndarray:
+    """Right-handed rotation by ``angle`` (rad) about unit ``axis``."""
+    a = np.asarray(axis, float)
+    a = a / np.linalg.norm(a)
+    K = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+    return np.eye(3) + math.sin(angle) * K + (1.0 - math.cos(angle)) * (K @ K)
+
+
+def align_z(axis: np.ndarray) -> np.ndarray:
+    """The smallest rotation taking +z onto ``axis`` (lab frame matrix)."""
+    a = np.asarray(axis, float)
+    a = a / np.linalg.norm(a)
+    c = a[2]
+    v = np.cross([0.0, 0.0, 1.0], a)
+    s = np.linalg.norm(v)
+    if s < 1e-14:
+        return np.eye(3) if c > 0 else np.diag([1.0, -1.0, -1.0])
+    return rotation_matrix(v / s, math.atan2(s, c))

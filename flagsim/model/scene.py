@@ -1,0 +1,105 @@
+"""The scene: every flagellum's nodes packed into one contiguous state.
+
+One array of nodes for all flagella lets a single kernel call cover every source-target
+pair; ``offsets`` slices it per flagellum.  Segments (half-nodes) are listed by their
+first node, leaving out those that would join two flagella.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from flagsim.model.flagellum import Flagellum
+from flagsim.model.geometry import reference_rod
+from flagsim.model.motor import align_z
+
+
+@dataclass(frozen=True)
+class Fluid:
+    """Viscosity mu [g/(um s)] and the slip drag alpha of Eq. (17) [g/(um s)]."""
+
+    viscosity: float = 1.0e-6
+    drag: float = 1.0 / 120.0
+
+
+@dataclass(frozen=True)
+class Scene:
+    """Packed reference state and per-segment parameters (see module docstring).
+
+    Nodes: X0 (N, 3) um, D0 (N, 3, 3), s (N,) arc length um, ds_node (N,) um.
+    Segments: seg (S,) first node, ds (S,), a (S, 3), b (S, 3), omega0 (S, 3).
+    Flagella: offsets (F+1,), motor_node (F,) node index or -1, motor_base (F, 3, 3).
+    """
+
+    flagella: tuple[Flagellum, ...]
+    X0: np.ndarray
+    D0: np.ndarray
+    s: np.ndarray
+    ds_node: np.ndarray
+    seg: np.ndarray
+    ds: np.ndarray
+    a: np.ndarray
+    b: np.ndarray
+    omega0: np.ndarray
+    offsets: np.ndarray
+    motor_node: np.ndarray
+    motor_base: np.ndarray
+    eps: float
+    fluid: Fluid
+
+    @property
+    def n_nodes(self) -> int:
+        return self.X0.shape[0]
+
+    def view(self, array: np.ndarray, f: int) -> np.ndarray:
+        """Flagellum f's slice of a per-node array."""
+        return array[self.offsets[f] : self.offsets[f + 1]]
+
+
+def build_scene(
+    flagella: list[Flagellum] | tuple[Flagellum, ...],
+    ds: float,
+    eps: float,
+    fluid: Fluid | None = None,
+) -> Scene:
+    """Pack ``flagella`` at point spacing ``ds`` (um) with blob size ``eps`` (um)."""
+    parts = []
+    for fl in flagella:
+        ref = reference_rod(fl.form, fl.hook_length, fl.filament_length, ds, fl.ramp)
+        m = fl.motor
+        Q = align_z(m.axis) if m is not None else np.eye(3)
+        origin = np.asarray(m.position, float) if m is not None else np.zeros(3)
+        nseg = ref.omega0.shape[0]
+        a = np.empty((nseg, 3))
+        a[:] = (fl.bend, fl.bend, fl.twist)
+        a[: ref.n_hook] = (fl.hook_bend, fl.hook_bend, fl.hook_twist)
+        b = np.empty((nseg, 3))
+        b[:] = (fl.shear, fl.shear, fl.stretch)
+        parts.append((ref, origin + ref.X @ Q.T, ref.D @ Q.T, a, b, Q.T))
+
+    sizes = [p[0].X.shape[0] for p in parts]
+    offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+    seg = np.concatenate([o + np.arange(n - 1) for o, n in zip(offsets, sizes, strict=False)])
+    motor_node = np.array(
+        [o if fl.motor is not None else -1 for o, fl in zip(offsets, flagella, strict=False)],
+        dtype=np.int64,
+    )
+    return Scene(
+        flagella=tuple(flagella),
+        X0=np.concatenate([p[1] for p in parts]),
+        D0=np.concatenate([p[2] for p in parts]),
+        s=np.concatenate([p[0].s for p in parts]),
+        ds_node=np.concatenate([np.full(n, p[0].ds) for p, n in zip(parts, sizes, strict=False)]),
+        seg=seg.astype(np.int64),
+        ds=np.concatenate([np.full(n - 1, p[0].ds) for p, n in zip(parts, sizes, strict=False)]),
+        a=np.concatenate([p[3] for p in parts]),
+        b=np.concatenate([p[4] for p in parts]),
+        omega0=np.concatenate([p[0].omega0 for p in parts]),
+        offsets=offsets,
+        motor_node=motor_node,
+        motor_base=np.stack([p[5] for p in parts]),
+        eps=float(eps),
+        fluid=fluid or Fluid(),
+    )

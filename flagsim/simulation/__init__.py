@@ -1,0 +1,1 @@
+"""The time loop and its callbacks (diagnostics, blow-up guard, progress)."""

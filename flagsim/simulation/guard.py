@@ -1,0 +1,42 @@
+"""Stop a run that is blowing up, saying where and what to change."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+class BlowupError(RuntimeError):
+    """The state became non-finite or a strain passed its bound."""
+
+
+class BlowupGuard:
+    """Every ``every`` steps check the state is finite and shear/stretch stay below ``max_strain``.
+
+    Uses the strains the last right-hand side left in the model, so it costs almost nothing.
+    """
+
+    def __init__(self, every: int, max_strain: float = 0.5):
+        self.every = every
+        self.max_strain = max_strain
+
+    def __call__(self, sim) -> None:
+        model = sim.model
+        bad_x = ~np.isfinite(sim.X).all(axis=1)
+        strain = np.abs(model.sigma).max(axis=1)
+        bad_s = ~(strain <= self.max_strain)
+        if not (bad_x.any() or bad_s.any()):
+            return
+        sc = model.scene
+        if bad_x.any():
+            node = int(np.flatnonzero(bad_x)[0])
+            what = "a non-finite position"
+        else:
+            node = int(sc.seg[np.flatnonzero(bad_s)[0]])
+            what = f"shear/stretch strain {strain[bad_s][0]:.3g} > {self.max_strain}"
+        f = int(np.searchsorted(sc.offsets, node, side="right") - 1)
+        raise BlowupError(
+            f"simulation blew up at t = {sim.t:.6g} s (step {sim.step}): {what} on flagellum "
+            f"{f}, node {node - sc.offsets[f]}.  The time step dt = {sim.dt:.3g} s is probably "
+            f"past the explicit stability limit: reduce solver.dt (for example halve it) or "
+            f"coarsen discretization.ds / enlarge the blob.  Frames up to here are kept."
+        )

@@ -1,0 +1,76 @@
+"""The time loop.  It knows nothing about files or plots: callbacks do that on schedules.
+
+A callback is any object with an integer ``every`` (run every that many steps, and at step
+0) and ``__call__(sim)``; it may also have ``finish(sim)``, called once when the loop ends,
+normally or not.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Protocol
+
+import numpy as np
+
+from flagsim.dynamics.rhs import Model
+from flagsim.dynamics.steppers import Stepper
+
+
+class Callback(Protocol):
+    every: int
+
+    def __call__(self, sim: Simulation) -> None: ...
+
+
+def steps_between(interval: float, dt: float) -> int:
+    """Whole number of steps closest to ``interval`` seconds (at least one)."""
+    return max(1, round(interval / dt))
+
+
+class Simulation:
+    """Advance ``model`` from (X, D) at t0 by ``n_steps`` steps of ``dt`` (s)."""
+
+    def __init__(
+        self,
+        model: Model,
+        stepper: Stepper,
+        dt: float,
+        n_steps: int,
+        X: np.ndarray,
+        D: np.ndarray,
+        t0: float = 0.0,
+        callbacks: Sequence[Callback] = (),
+    ):
+        self.model = model
+        self.stepper = stepper
+        self.dt = dt
+        self.n_steps = n_steps
+        self.step = 0
+        self.t0 = t0
+        self.X = X
+        self.D = D
+        self.callbacks = list(callbacks)
+
+    @property
+    def t(self) -> float:
+        """Simulated time (s); computed from the step count so it does not drift."""
+        return self.t0 + self.step * self.dt
+
+    def _notify(self) -> None:
+        for cb in self.callbacks:
+            if self.step % cb.every == 0 or self.step == self.n_steps:
+                cb(self)
+
+    def run(self) -> Simulation:
+        try:
+            self._notify()
+            while self.step < self.n_steps:
+                self.X, self.D = self.stepper(self.model, self.X, self.D, self.t, self.dt)
+                self.step += 1
+                self._notify()
+        finally:
+            for cb in self.callbacks:
+                finish = getattr(cb, "finish", None)
+                if finish is not None:
+                    finish(self)
+        return self

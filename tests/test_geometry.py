@@ -1,0 +1,80 @@
+"""Polymorphic forms (Table I) and the reference shape of Eqs. (1)-(2)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from flagsim.dynamics.rhs import Model
+from flagsim.model.flagellum import Flagellum
+from flagsim.model.geometry import reference_rod
+from flagsim.model.polymorph import TABLE_I, Form, get_form, helix_from_strain
+from flagsim.model.scene import build_scene
+
+from .helix import fit_helix
+
+# Table I of the paper, as printed: pitch, radius -> curvature, twist.
+PRINTED = {"normal": (1.3097, -2.0845), "semicoiled": (2.1831, 0.9818), "curly1": (2.3757, 2.5268)}
+
+
+@pytest.mark.parametrize("name", PRINTED)
+def test_table_one_curvature_and_twist_from_pitch_and_radius(name):
+    f = TABLE_I[name]
+    kappa, tau = PRINTED[name]
+    assert f.kappa0 == pytest.approx(kappa, abs=6e-5)
+    assert f.tau0 == pytest.approx(tau, abs=6e-5)
+    radius, pitch = helix_from_strain(f.kappa0, f.tau0)
+    assert radius == pytest.approx(f.radius, rel=1e-12)
+    assert pitch == pytest.approx(f.handedness * f.pitch, rel=1e-12)
+
+
+def test_unknown_form_is_named():
+    with pytest.raises(ValueError, match=r"unknown polymorphic form 'curly2'.*normal"):
+        get_form("curly2")
+
+
+@pytest.mark.parametrize("name", PRINTED)
+def test_reference_shape_is_the_table_one_helix_on_the_motor_axis(name):
+    f = TABLE_I[name]
+    ref = reference_rod(f, 0.06, 9.0, 0.03)
+    assert ref.X.shape == (303, 3) and ref.ds == pytest.approx(0.03)
+    assert ref.n_hook == 2
+    # hook: straight along the motor axis
+    np.testing.assert_allclose(ref.X[:3, :2], 0.0, atol=1e-15)
+    # segments of exactly ds, orthonormal right-handed triads
+    np.testing.assert_allclose(np.linalg.norm(np.diff(ref.X, axis=0), axis=1), ref.ds, rtol=1e-13)
+    DDt = np.einsum("kij,klj->kil", ref.D, ref.D)
+    np.testing.assert_allclose(DDt, np.broadcast_to(np.eye(3), DDt.shape), atol=1e-13)
+    np.testing.assert_allclose(np.linalg.det(ref.D), 1.0, atol=1e-13)
+    # far from the ramp the centreline is the Table I helix about the z axis
+    far = ref.X[:, 2] > 3.06  # the ramp exp(-2 u^2) is below 1e-7 of R there
+    axis, point, radius, pitch = fit_helix(ref.X[far])
+    assert abs(axis[2]) > 1 - 1e-6
+    assert np.linalg.norm(point) < 1e-3
+    assert radius == pytest.approx(f.radius, rel=2e-3)
+    assert pitch == pytest.approx(f.handedness * f.pitch, rel=2e-3)
+    # and the strain there is (0, kappa0, tau0) up to the discrete factor 2 sin(x/2)/x
+    om = ref.omega0[far[:-1]]
+    theta = math.hypot(f.kappa0, f.tau0) * ref.ds
+    sinc = 2 * math.sin(theta / 2) / theta
+    np.testing.assert_allclose(om[:, 0], 0.0, atol=1e-8)
+    np.testing.assert_allclose(om[:, 1], sinc * f.kappa0, rtol=1e-3)
+    np.testing.assert_allclose(om[:, 2], sinc * f.tau0, rtol=1e-3)
+
+
+def test_reference_is_an_exact_discrete_equilibrium():
+    scene = build_scene([Flagellum()], ds=0.03, eps=0.105)
+    model = Model(scene)
+    g, m = model.loads(scene.X0, scene.D0)
+    # compared with the loads of a 1 % bend of the same rod: round-off only
+    assert np.abs(g).max() < 1e-12 * scene.flagella[0].stretch
+    assert np.abs(m).max() < 1e-12 * scene.flagella[0].bend
+    assert np.abs(model.energy(scene.X0, scene.D0)).max() < 1e-25
+
+
+def test_custom_form_builds_its_own_helix():
+    f = Form("wide", pitch=3.0, radius=0.5, handedness=+1)
+    ref = reference_rod(f, 0.06, 12.0, 0.05)
+    _, _, radius, pitch = fit_helix(ref.X[ref.X[:, 2] > 3.06])
+    assert radius == pytest.approx(0.5, rel=3e-3)
+    assert pitch == pytest.approx(3.0, rel=3e-3)

@@ -1,0 +1,92 @@
+"""A motor-driven flagellum: rest, co-rotation, twirling torque, direction of pumping."""
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+
+import flagsim
+from flagsim.dynamics.rhs import Model
+from flagsim.dynamics.steppers import euler
+from flagsim.model.motor import Motor
+
+from .conftest import COARSE, straight
+
+
+def run(**over):
+    """A 3 um flagellum at ds = 0.1 um for 30 ms (three motor turns at 100 Hz)."""
+    cfg = {
+        "t_end": 0.03,
+        "flagellum": {"filament": {"length": 2.94}},
+        "output": {"every": 5e-4},
+        **COARSE,
+    }
+    for key, value in over.items():
+        section, _, name = key.partition("__")
+        cfg.setdefault(section, {})
+        cfg[section] = {**cfg[section], name: value} if name else value
+    return flagsim.simulate(cfg)
+
+
+def test_motor_at_rest_leaves_the_reference_shape_alone():
+    ds = run(motor__rate=0.0, t_end=2e-3)
+    X = ds.X.values[:, 0]
+    assert np.abs(X - X[0]).max() < 1e-12
+    assert float(np.abs(ds.energy).max()) < 1e-25
+
+
+@pytest.fixture(scope="module")
+def spinning():
+    return {rate: run(motor__rate=rate) for rate in (100.0, -100.0)}
+
+
+def turn_about_z(A, B):
+    """Angle (rad) about +z of the rotation that best maps point set A onto B (Kabsch)."""
+    U, _, Vt = np.linalg.svd(A.T @ B)
+    R = (U @ np.diag([1.0, 1.0, np.sign(np.linalg.det(U @ Vt))]) @ Vt).T
+    return math.atan2(R[1, 0] - R[0, 1], R[0, 0] + R[1, 1])
+
+
+@pytest.mark.parametrize("rate", [100.0, -100.0])
+def test_flagellum_co_rotates_with_its_motor(spinning, rate):
+    ds = spinning[rate]
+    t = ds.time.values
+    X = ds.X.values[t >= 0.015, 0]  # after spin-up
+    turned = sum(turn_about_z(a, b) for a, b in itertools.pairwise(X))
+    measured = turned / (t[-1] - 0.015) / (2 * math.pi)
+    assert measured == pytest.approx(rate, rel=0.03)
+
+
+def test_normal_flagellum_pumps_away_from_the_motor_when_ccw(spinning):
+    """Sec. III A: (LH, CCW) pumps upward (positive flux, away from the motor); CW reverses it."""
+    later = spinning[100.0].time >= 0.015
+    ccw = float(spinning[100.0].flux[later].mean())
+    cw = float(spinning[-100.0].flux[later].mean())
+    assert ccw > 0 > cw
+    assert abs(ccw) == pytest.approx(abs(cw), rel=0.3)  # mirror images up to the hook's shape
+
+
+def test_right_handed_flagellum_turned_cw_also_pumps_away():
+    ds = run(motor__rate=-100.0, flagellum={"filament": {"length": 2.94, "form": "curly1"}})
+    assert float(ds.flux[ds.time >= 0.015].mean()) > 0
+
+
+def test_twirling_straight_rod_feels_the_line_rotational_drag(short_rod):
+    """Steady twirling: torque per length on the fluid = zeta_r omega, zeta_r = 2 pi mu eps^2."""
+    scene = straight(short_rod(motor=Motor(rate=100.0, tether_reaction_on_fluid=False)))
+    model = Model(scene)
+    X, D = scene.X0.copy(), scene.D0.copy()
+    model.constrain(X, D, 0.0)
+    dt = 1e-6
+    for i in range(15_000):  # about seven twist-diffusion times zeta_r L^2 / a_3
+        X, D = euler(model, X, D, i * dt, dt)
+    _, W = model.rates(X, D, 15_000 * dt)
+    omega = 2 * math.pi * 100.0
+    np.testing.assert_allclose(W[1:, 2], omega, rtol=1e-3)  # every node turns with the motor
+    np.testing.assert_allclose(X[:, :2], 0.0, atol=1e-12)  # and stays on the axis
+    zeta_r = 2 * math.pi * scene.fluid.viscosity * scene.eps**2
+    s = scene.s
+    middle = (s > 0.4 * s[-1]) & (s < 0.6 * s[-1])
+    density = model.m[middle, 2] / scene.ds_node[middle]
+    assert np.mean(density) == pytest.approx(zeta_r * omega, rel=0.03)
