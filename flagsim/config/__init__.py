@@ -1,0 +1,1 @@
+"""Top layer: the typed configuration schema and the builder from config to model."""
