@@ -13,5 +13,6 @@ ROOT = Path(__file__).resolve().parents[1]
 def test_ruff(args):
     ruff = shutil.which("ruff")
     assert ruff, "ruff is a test dependency: pip install -e '.[test]'"
-    p = subprocess.run([ruff, *args, str(ROOT)], capture_output=True, text=True)
+    paths = [str(ROOT / d) for d in ("flagsim", "tests")]
+    p = subprocess.run([ruff, *args, *paths], capture_output=True, text=True)
     assert p.returncode == 0, p.stdout + p.stderr

@@ -112,8 +112,12 @@ def bench_peak(repeats: int = 5) -> list[dict]:
     n = 1_000_000
     t = _median_time(lambda: _fma_chains(a, n), repeats)
     fma_per_s = 64 * 12 * n / t
-    return [{"scalar_fma_per_s": fma_per_s,
-             "clock_GHz_if_2_fma_per_cycle": fma_per_s / 2 / numba.get_num_threads() / 1e9}]
+    return [
+        {
+            "scalar_fma_per_s": fma_per_s,
+            "clock_GHz_if_2_fma_per_cycle": fma_per_s / 2 / numba.get_num_threads() / 1e9,
+        }
+    ]
 
 
 def _table(rows: list[dict]) -> str:

@@ -21,6 +21,10 @@ import numpy as np
 class Motor:
     """A motor tethered at ``position`` (um) turning at ``rate`` (Hz) about ``axis``.
 
+    ``schedule``: (time s, rate Hz) steps, in time order: from each time on the motor turns
+    at that rate (a reversal is a step to the opposite sign).  Before the first step it
+    turns at ``rate``.
+
     ``tether_reaction_on_fluid``: if True the motor node's elastic load (the reaction the
     tether takes up) is spread into the fluid like any other node's, so the flagellum
     exerts no net force or torque on the fluid; if False the tether absorbs it and the
@@ -31,10 +35,25 @@ class Motor:
     axis: tuple[float, float, float] = (0.0, 0.0, 1.0)
     rate: float = 100.0
     tether_reaction_on_fluid: bool = True
+    schedule: tuple[tuple[float, float], ...] = ()
+
+    def rate_at(self, t: float) -> float:
+        """Rotation rate (Hz) at time t (s)."""
+        r = self.rate
+        for start, rate in self.schedule:
+            if t >= start:
+                r = rate
+        return r
 
     def angle(self, t: float) -> float:
-        """Motor angle (rad) turned since t = 0."""
-        return 2.0 * math.pi * self.rate * t
+        """Motor angle (rad) turned since t = 0: 2 pi times the integral of the rate."""
+        turns, t_prev, r = 0.0, 0.0, self.rate
+        for start, rate in self.schedule:
+            if start >= t:
+                break
+            turns += r * (max(start, 0.0) - t_prev)
+            t_prev, r = max(start, 0.0), rate
+        return 2.0 * math.pi * (turns + r * (t - t_prev))
 
 
 def rotation_matrix(axis: np.ndarray, angle: float) -> np.ndarray:

@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 
 @dataclass(frozen=True)
 class Form:
@@ -59,3 +61,32 @@ def get_form(name: str) -> Form:
         raise ValueError(
             f"unknown polymorphic form {name!r}; known forms: {', '.join(TABLE_I)}"
         ) from None
+
+
+@dataclass(frozen=True)
+class PolymorphSchedule:
+    """Prescribed polymorphic transformations of one filament (paper Sec. II B, Fig. 3).
+
+    ``transitions``: (start time s, target form), in time order.  A kink leaves the motor at
+    each start time and runs along the flagellum at ``kink_speed`` (um/s): the material at
+    arc length s has switched to a transition's form once t - s / kink_speed passes its
+    start time.  The intrinsic curvature and twist of the new form are the rest form's
+    profiles kappa^n(s), tau^n(s) scaled by kappa0^form / kappa0^n and tau0^form / tau0^n.
+    """
+
+    transitions: tuple[tuple[float, Form], ...]
+    kink_speed: float = 90.0
+
+    @property
+    def times(self) -> tuple[float, ...]:
+        return tuple(t for t, _ in self.transitions)
+
+    def state(self, s, t: float):
+        """Index of the form at arc lengths s (um) at time t: 0 rest form, i after transition i."""
+        return np.searchsorted(np.asarray(self.times), t - np.asarray(s) / self.kink_speed)
+
+
+def paper_cycle(start: float, interval: float = 0.1) -> tuple[tuple[float, Form], ...]:
+    """Paper cycle: normal -> semicoiled at ``start`` -> curly 1 -> normal, ``interval`` apart."""
+    names = ("semicoiled", "curly1", "normal")
+    return tuple((start + i * interval, TABLE_I[n]) for i, n in enumerate(names))
