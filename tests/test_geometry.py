@@ -65,11 +65,11 @@ def test_reference_shape_is_the_table_one_helix_on_the_motor_axis(name):
 def test_reference_is_an_exact_discrete_equilibrium():
     scene = build_scene([Flagellum()], ds=0.03, eps=0.105)
     model = Model(scene)
-    g, m = model.loads(scene.X0, scene.D0)
+    g, m = model.loads(scene.X0, scene.D0, 0.0)
     # compared with the loads of a 1 % bend of the same rod: round-off only
     assert np.abs(g).max() < 1e-12 * scene.flagella[0].stretch
     assert np.abs(m).max() < 1e-12 * scene.flagella[0].bend
-    assert np.abs(model.energy(scene.X0, scene.D0)).max() < 1e-25
+    assert np.abs(model.energy(model.initial_state(), 0.0)).max() < 1e-25
 
 
 def test_custom_form_builds_its_own_helix():

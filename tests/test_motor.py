@@ -76,12 +76,12 @@ def test_twirling_straight_rod_feels_the_line_rotational_drag(short_rod):
     """Steady twirling: torque per length on the fluid = zeta_r omega, zeta_r = 2 pi mu eps^2."""
     scene = straight(short_rod(motor=Motor(rate=100.0, tether_reaction_on_fluid=False)))
     model = Model(scene)
-    X, D = scene.X0.copy(), scene.D0.copy()
-    model.constrain(X, D, 0.0)
+    state = model.initial_state()
     dt = 1e-6
     for i in range(15_000):  # about seven twist-diffusion times zeta_r L^2 / a_3
-        X, D = euler(model, X, D, i * dt, dt)
-    _, W = model.rates(X, D, 15_000 * dt)
+        state = euler(model, state, i * dt, dt)
+    _, W, _ = model.rates(state, 15_000 * dt)
+    X = state.X
     omega = 2 * math.pi * 100.0
     np.testing.assert_allclose(W[1:, 2], omega, rtol=1e-3)  # every node turns with the motor
     np.testing.assert_allclose(X[:, :2], 0.0, atol=1e-12)  # and stays on the axis

@@ -35,7 +35,7 @@ def test_free_rod_loads_have_no_net_force_or_torque(short_rod):
     X = scene.X0 + 0.02 * rng.normal(size=scene.X0.shape)
     D = np.empty_like(scene.D0)
     rotate_frames(scene.D0, rng.normal(size=scene.X0.shape), 0.05, D)  # turn each by ~0.05 rad
-    g, m = Model(scene).loads(X, D)
+    g, m = Model(scene).loads(X, D, 0.0)
     assert np.abs(g).max() > 1e-4  # really loaded
     np.testing.assert_allclose(g.sum(0), 0.0, atol=1e-12 * np.abs(g).max())
     total_torque = m.sum(0) + np.cross(X, g).sum(0)
@@ -64,19 +64,19 @@ def test_rotation_turns_by_the_rotation_vector():
 
 def relax(scene, steps, dt=1e-6, every=500):
     model = Model(scene)
-    X, D = scene.X0.copy(), scene.D0.copy()
+    state = model.initial_state()
     energy = []
     for i in range(steps + 1):
         if i % every == 0:
-            energy.append(model.energy(X, D).sum())
-        X, D = euler(model, X, D, i * dt, dt)
-    return model, X, D, np.array(energy)
+            energy.append(model.energy(state, i * dt).sum())
+        state = euler(model, state, i * dt, dt)
+    return state.X, np.array(energy)
 
 
 def test_straight_open_rod_relaxes_to_its_intrinsic_helix(short_rod):
     form = TABLE_I["normal"]
     scene = straight(short_rod(motor=None, hook_bend=0.0035), (0.0, form.kappa0, form.tau0))
-    _, X, _, energy = relax(scene, 30_000)
+    X, energy = relax(scene, 30_000)
     ds = scene.ds[0]
     # Discrete equilibrium: radius exactly kappa/|Omega|^2; pitch the continuum one times
     # (|Omega| ds/2) / arcsin(|Omega| ds/2).

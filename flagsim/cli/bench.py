@@ -2,6 +2,7 @@
 
     flagsim-bench kernel            # pairs/s of the regularized Stokes kernel (u and w)
     flagsim-bench kernel --numpy    # ... and of a plain vectorized-numpy version, side by side
+    flagsim-bench step              # cost of one time step, and what each feature adds
 
 Prints a Markdown table of medians over repeats; docs/performance.md quotes it.
 """
@@ -17,6 +18,8 @@ import time
 import numba
 import numpy as np
 
+from flagsim.dynamics.rhs import State
+from flagsim.kernels.rod import loads, rotate_frames
 from flagsim.kernels.stokes import rs_u_soa, rs_uw_soa
 
 
@@ -120,6 +123,69 @@ def bench_peak(repeats: int = 5) -> list[dict]:
     ]
 
 
+def _bare_step(model, state, t, dt):
+    """The least a step can do: elastic loads, one kernel call, Euler, motor constraint.
+
+    No contact, polymorph or tracer code at all: the yardstick for what the full
+    right-hand side costs a scene that does not use them.
+    """
+    sc = model.scene
+    g, m = model.g, model.m
+    loads(state.X, state.D, sc.seg, sc.ds, sc.a, sc.b, sc.omega0, g, m, model.omega, model.sigma)
+    x = np.ascontiguousarray(state.X.T)
+    uw = model._uw
+    rs_uw_soa(
+        x, x, np.ascontiguousarray(g.T), np.ascontiguousarray(m.T), sc.eps, sc.fluid.viscosity, uw
+    )
+    V = uw[:3].T + g * model._slip
+    D = np.empty_like(state.D)
+    rotate_frames(state.D, np.ascontiguousarray(uw[3:].T), dt, D)
+    new = State(state.X + dt * V, D, state.P)
+    model.constrain(new, t + dt)
+    return new
+
+
+def bench_step(ds: float = 0.03, repeats: int = 7) -> list[dict]:
+    """Seconds per Euler step for scenes that model more and more (paper parameters)."""
+    from flagsim.config.build import build_scene_from, to_config
+    from flagsim.dynamics.rhs import Model
+    from flagsim.dynamics.steppers import euler
+
+    dt = 1e-7 * (ds / 0.03) ** 2
+    base = {"discretization": {"ds": ds}}
+    cases = [
+        ("1 flagellum, bare core (yardstick)", {}, _bare_step),
+        ("1 flagellum", {}, euler),
+        ("1 flagellum, polymorph schedule (between kinks)", {"polymorph": {"start": 1.0}}, euler),
+        ("1 flagellum, polymorph schedule (kink running)", {"polymorph": {"start": 0.0}}, euler),
+        ("1 flagellum + 100 tracers", {"tracers": {"count": 100}}, euler),
+        ("4 flagella, ring (contact search on)", {"scene": {"layout": "ring"}}, euler),
+    ]
+    rows = []
+    yardstick = None
+    for name, extra, stepper in cases:
+        model = Model(build_scene_from(to_config({**base, **extra})))
+        state = model.initial_state()
+        steps = max(5, int(2e6 / model.scene.n_nodes**2))
+
+        def run(model=model, state=state, stepper=stepper, steps=steps):
+            st = state
+            for i in range(steps):
+                st = stepper(model, st, 1e-3 + i * dt, dt)
+
+        per_step = _median_time(run, repeats, min_time=0.1) / steps
+        yardstick = yardstick or per_step
+        rows.append(
+            {
+                "scene": name,
+                "nodes": model.scene.n_nodes,
+                "us_per_step": per_step * 1e6,
+                "vs_bare": per_step / yardstick,
+            }
+        )
+    return rows
+
+
 def _table(rows: list[dict]) -> str:
     cols = list(dict.fromkeys(k for r in rows for k in r))
     head = "| " + " | ".join(cols) + " |\n|" + "---|" * len(cols) + "\n"
@@ -145,6 +211,9 @@ def main(argv: list[str] | None = None) -> None:
     k.add_argument("--numpy", action="store_true", help="also time the plain-numpy sums")
     k.add_argument("--sizes", type=int, nargs="+", default=[303, 1212, 4000])
     k.add_argument("--repeats", type=int, default=7)
+    st = sub.add_parser("step", help="cost of one time step and of each modelled feature")
+    st.add_argument("--ds", type=float, default=0.03, help="point spacing, um")
+    st.add_argument("--repeats", type=int, default=7)
     sub.add_parser("peak", help="scalar FMA throughput (to infer the clock and FLOP peak)")
     args = p.parse_args(argv)
 
@@ -154,6 +223,8 @@ def main(argv: list[str] | None = None) -> None:
     )
     if args.what == "kernel":
         print(_table(bench_kernel(tuple(args.sizes), args.repeats, args.numpy)))
+    elif args.what == "step":
+        print(_table(bench_step(args.ds, args.repeats)))
     elif args.what == "peak":
         print(_table(bench_peak()))
 

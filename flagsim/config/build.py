@@ -7,6 +7,7 @@ The physics never sees an OmegaConf object: :func:`to_config` turns whatever the
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Any
 
@@ -14,19 +15,32 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
-from flagsim.config.schema import Config
+from flagsim.config.schema import Config, FlagellumSlot
 from flagsim.dynamics.steppers import STEPPERS
 from flagsim.hydro import Disk
+from flagsim.model import layouts
 from flagsim.model.flagellum import Flagellum
-from flagsim.model.motor import Motor
-from flagsim.model.polymorph import TABLE_I
-from flagsim.model.scene import Fluid, Scene, build_scene
+from flagsim.model.geometry import reference_rod
+from flagsim.model.motor import Motor, align_z
+from flagsim.model.polymorph import TABLE_I, Form, PolymorphSchedule
+from flagsim.model.scene import Contact, Fluid, Scene, build_scene
 
-LAYOUTS = ("single",)
+LAYOUTS = ("single", "ring", "parallel", "angled", "central", "list")
 
 
 class ConfigError(ValueError):
     """A configuration that cannot run; the message names every offending key."""
+
+
+def _plain(value: Any) -> Any:
+    """numpy scalars and arrays inside a dict config -> Python numbers and lists."""
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    if isinstance(value, np.ndarray | np.generic):
+        return value.tolist()
+    return value
 
 
 def to_config(cfg: Config | DictConfig | dict[str, Any] | None = None) -> Config:
@@ -36,12 +50,29 @@ def to_config(cfg: Config | DictConfig | dict[str, Any] | None = None) -> Config
         if cfg is not None:
             if isinstance(cfg, Config):
                 cfg = OmegaConf.structured(cfg)
+            elif isinstance(cfg, dict):
+                cfg = _plain(cfg)
             base = OmegaConf.merge(base, cfg)
         config = OmegaConf.to_object(base)
     except OmegaConfBaseException as e:
         raise ConfigError(f"invalid configuration: {e}") from None
     check(config)
     return config
+
+
+def forms_from(c: Config) -> dict[str, Form]:
+    """Table I plus the user's forms (polymorph.forms), by name."""
+    custom = {
+        name: Form(name, f.pitch, f.radius, f.handedness) for name, f in c.polymorph.forms.items()
+    }
+    return {**TABLE_I, **custom}
+
+
+def n_flagella(c: Config) -> int:
+    layout = c.scene.layout
+    return {"single": 1, "ring": c.scene.n, "parallel": 2, "angled": 2, "central": 4}.get(
+        layout, len(c.scene.flagella)
+    )
 
 
 def check(c: Config) -> None:
@@ -52,15 +83,27 @@ def check(c: Config) -> None:
         if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
             errors.append(f"{key} must be a positive number, got {value!r}")
 
+    def vector(key: str, v) -> None:
+        if v is not None and (len(v) != 3 or not all(math.isfinite(x) for x in v)):
+            errors.append(f"{key} must have 3 finite components, got {list(v)}")
+
     fil, hook = c.flagellum.filament, c.flagellum.hook
     for key in ("length", "bend", "twist", "shear", "stretch", "ramp"):
         positive(f"flagellum.filament.{key}", getattr(fil, key))
     for key in ("length", "bend_ratio", "twist_ratio"):
         positive(f"flagellum.hook.{key}", getattr(hook, key))
-    if fil.form not in TABLE_I:
-        errors.append(
-            f"flagellum.filament.form: unknown form {fil.form!r}; known: {', '.join(TABLE_I)}"
-        )
+    for name, f in c.polymorph.forms.items():
+        positive(f"polymorph.forms.{name}.pitch", f.pitch)
+        positive(f"polymorph.forms.{name}.radius", f.radius)
+        if f.handedness not in (-1, 1):
+            errors.append(f"polymorph.forms.{name}.handedness must be -1 or +1, got {f.handedness}")
+    forms = forms_from(c)
+
+    def known_form(key: str, name: str) -> None:
+        if name not in forms:
+            errors.append(f"{key}: unknown form {name!r}; known: {', '.join(forms)}")
+
+    known_form("flagellum.filament.form", fil.form)
     if hook.length >= fil.length:
         errors.append(
             f"flagellum.hook.length ({hook.length} um) must be shorter than "
@@ -68,19 +111,82 @@ def check(c: Config) -> None:
         )
     if not math.isfinite(c.motor.rate):
         errors.append(f"motor.rate must be finite, got {c.motor.rate!r}")
-    if c.scene.layout not in LAYOUTS:
+    times = [st.time for st in c.motor.schedule]
+    if times != sorted(times):
+        errors.append(f"motor.schedule times must increase, got {times}")
+
+    sc = c.scene
+    if sc.layout not in LAYOUTS:
+        errors.append(f"scene.layout: unknown layout {sc.layout!r}; known: {', '.join(LAYOUTS)}")
+    if sc.layout == "ring" and sc.n < 1:
+        errors.append(f"scene.n must be at least 1, got {sc.n}")
+    if sc.layout == "ring":
+        positive("scene.radius", sc.radius)
+    if sc.layout in ("parallel", "angled"):
+        positive("scene.separation", sc.separation)
+    if sc.layout == "angled" and not abs(sc.half_angle) < 90:
+        errors.append(f"scene.half_angle must lie within (-90, 90) degrees, got {sc.half_angle}")
+    if sc.layout == "central":
+        positive("scene.tip_distance", sc.tip_distance)
+    if sc.layout == "list" and not sc.flagella:
+        errors.append("scene.layout = list needs scene.flagella: one entry per flagellum")
+    n = n_flagella(c)
+    if sc.layout != "list" and len(sc.flagella) > n:
         errors.append(
-            f"scene.layout: unknown layout {c.scene.layout!r}; known: {', '.join(LAYOUTS)}"
+            f"scene.flagella has {len(sc.flagella)} entries but layout {sc.layout!r} places {n}"
         )
+    for i, slot in enumerate(sc.flagella):
+        key = f"scene.flagella[{i}]"
+        vector(f"{key}.position", slot.position)
+        vector(f"{key}.axis", slot.axis)
+        if slot.axis is not None and not any(slot.axis):
+            errors.append(f"{key}.axis must be a non-zero vector")
+        if sc.layout == "list" and (slot.position is None or slot.axis is None):
+            errors.append(f"{key} needs a position and an axis with layout = list")
+        if slot.form is not None:
+            known_form(f"{key}.form", slot.form)
+        for name in ("filament_length", "hook_length", "hook_bend_ratio"):
+            if getattr(slot, name) is not None:
+                positive(f"{key}.{name}", getattr(slot, name))
+        h = slot.hook_length if slot.hook_length is not None else hook.length
+        L = slot.filament_length if slot.filament_length is not None else fil.length
+        if h >= L:
+            errors.append(f"{key}: hook ({h} um) must be shorter than the filament ({L} um)")
+
+    pm = c.polymorph
+    positive("polymorph.kink_speed", pm.kink_speed)
+    positive("polymorph.interval", pm.interval)
+    for i, name in enumerate(pm.sequence):
+        known_form(f"polymorph.sequence[{i}]", name)
+    if pm.times is not None:
+        if len(pm.times) != len(pm.sequence):
+            errors.append(
+                f"polymorph.times has {len(pm.times)} entries for {len(pm.sequence)} forms in "
+                "polymorph.sequence"
+            )
+        if list(pm.times) != sorted(pm.times):
+            errors.append(f"polymorph.times must increase, got {list(pm.times)}")
+    for i in pm.flagella or []:
+        if not 0 <= i < n:
+            errors.append(f"polymorph.flagella: index {i} is not one of the {n} flagella (from 0)")
+
+    positive("contact.stiffness", c.contact.stiffness)
+    positive("contact.distance", c.contact.distance)
+    if c.tracers.count < 0:
+        errors.append(f"tracers.count must be >= 0, got {c.tracers.count}")
+    positive("tracers.radius", c.tracers.radius)
+    for i, p in enumerate(c.tracers.points or []):
+        vector(f"tracers.points[{i}]", p)
     positive("fluid.viscosity", c.fluid.viscosity)
     positive("fluid.drag", c.fluid.drag)
-    positive("discretization.ds", c.discretization.ds)
-    positive("discretization.eps_over_ds", c.discretization.eps_over_ds)
-    if c.discretization.eps is not None:
-        positive("discretization.eps", c.discretization.eps)
-    if c.discretization.ds > 0 and c.discretization.ds > 0.5 * (fil.length + hook.length):
+    d = c.discretization
+    positive("discretization.ds", d.ds)
+    positive("discretization.eps_over_ds", d.eps_over_ds)
+    if d.eps is not None:
+        positive("discretization.eps", d.eps)
+    if d.ds > 0 and d.ds > 0.5 * (fil.length + hook.length):
         errors.append(
-            f"discretization.ds ({c.discretization.ds} um) leaves fewer than two segments on "
+            f"discretization.ds ({d.ds} um) leaves fewer than two segments on "
             f"a {fil.length + hook.length} um flagellum"
         )
     positive("solver.dt", c.solver.dt)
@@ -92,11 +198,9 @@ def check(c: Config) -> None:
         errors.append(f"t_end must be a non-negative number of seconds, got {c.t_end!r}")
     positive("output.every", c.output.every)
     positive("output.flux.radius", c.output.flux.radius)
-    for key in ("center", "normal"):
-        v = getattr(c.output.flux, key)
-        if v is not None and len(v) != 3:
-            errors.append(f"output.flux.{key} must have 3 components, got {list(v)}")
-    if c.output.flux.normal is not None and not np.any(np.asarray(c.output.flux.normal)):
+    vector("output.flux.center", c.output.flux.center)
+    vector("output.flux.normal", c.output.flux.normal)
+    if c.output.flux.normal is not None and not any(c.output.flux.normal):
         errors.append("output.flux.normal must be a non-zero vector")
     if errors:
         raise ConfigError("invalid configuration:\n  - " + "\n  - ".join(errors))
@@ -108,35 +212,142 @@ def blob_size(c: Config) -> float:
     return d.eps if d.eps is not None else d.eps_over_ds * d.ds
 
 
+def _schedule(c: Config, forms: dict[str, Form]) -> PolymorphSchedule | None:
+    pm = c.polymorph
+    if pm.times is not None:
+        times = list(pm.times)
+    elif pm.start is not None:
+        times = [pm.start + i * pm.interval for i in range(len(pm.sequence))]
+    else:
+        return None
+    return PolymorphSchedule(
+        tuple((t, forms[name]) for t, name in zip(times, pm.sequence, strict=True)),
+        kink_speed=pm.kink_speed,
+    )
+
+
+def _motor_schedule(c: Config, rate: float, rest: Form, poly: PolymorphSchedule | None):
+    if c.motor.schedule:
+        return tuple((st.time, st.rate) for st in c.motor.schedule)
+    if poly is not None and c.motor.follow_polymorph:
+        return tuple((t, rate * f.handedness / rest.handedness) for t, f in poly.transitions)
+    return ()
+
+
+def placements_from(c: Config, rest: Flagellum) -> list:
+    """(position, axis) of each motor from the layout, then the per-flagellum entries."""
+    sc = c.scene
+    if sc.layout == "single":
+        places = layouts.single()
+    elif sc.layout == "ring":
+        places = layouts.ring(sc.n, sc.radius)
+    elif sc.layout == "parallel":
+        places = layouts.angled(sc.separation, 0.0)
+    elif sc.layout == "angled":
+        places = layouts.angled(sc.separation, sc.half_angle)
+    elif sc.layout == "central":
+        ref = reference_rod(
+            rest.form, rest.hook_length, rest.filament_length, c.discretization.ds, rest.ramp
+        )
+        try:
+            places = layouts.central(ref.X[-1], sc.tilt, sc.tip_distance)
+        except ValueError as e:
+            raise ConfigError(str(e)) from None
+    else:
+        places = [((0.0, 0.0, 0.0), (0.0, 0.0, 1.0))] * len(sc.flagella)
+    out = []
+    for i, (pos, axis) in enumerate(places):
+        slot = sc.flagella[i] if i < len(sc.flagella) else None
+        if slot is not None and slot.position is not None:
+            pos = tuple(slot.position)
+        if slot is not None and slot.axis is not None:
+            axis = tuple(np.asarray(slot.axis, float) / np.linalg.norm(slot.axis))
+        out.append((pos, axis))
+    return out
+
+
 def flagella_from(c: Config) -> list[Flagellum]:
     """The plain flagellum descriptions of the scene."""
     fil, hook = c.flagellum.filament, c.flagellum.hook
-    motor = Motor(rate=c.motor.rate, tether_reaction_on_fluid=c.motor.tether_reaction_on_fluid)
-    return [
-        Flagellum(
-            form=TABLE_I[fil.form],
-            filament_length=fil.length,
-            hook_length=hook.length,
-            bend=fil.bend,
-            twist=fil.twist,
-            shear=fil.shear,
-            stretch=fil.stretch,
-            hook_bend=fil.bend * hook.bend_ratio,
-            hook_twist=fil.twist * hook.twist_ratio,
-            ramp=fil.ramp,
-            motor=motor,
+    forms = forms_from(c)
+    shared = Flagellum(
+        form=forms[fil.form],
+        filament_length=fil.length,
+        hook_length=hook.length,
+        bend=fil.bend,
+        twist=fil.twist,
+        shear=fil.shear,
+        stretch=fil.stretch,
+        hook_bend=fil.bend * hook.bend_ratio,
+        hook_twist=fil.twist * hook.twist_ratio,
+        ramp=fil.ramp,
+    )
+    poly = _schedule(c, forms)
+    cycling = (
+        set(range(n_flagella(c))) if c.polymorph.flagella is None else set(c.polymorph.flagella)
+    )
+    flagella = []
+    for i, (pos, axis) in enumerate(placements_from(c, shared)):
+        slot = c.scene.flagella[i] if i < len(c.scene.flagella) else FlagellumSlot()
+        form = forms[slot.form] if slot.form is not None else shared.form
+        rate = slot.rate if slot.rate is not None else c.motor.rate
+        mine = poly if i in cycling else None
+        motor = Motor(
+            position=tuple(float(x) for x in pos),
+            axis=tuple(float(x) for x in axis),
+            rate=rate,
+            tether_reaction_on_fluid=c.motor.tether_reaction_on_fluid,
+            schedule=_motor_schedule(c, rate, form, mine),
         )
-    ]
+        flagella.append(
+            dataclasses.replace(
+                shared,
+                form=form,
+                filament_length=_pick(slot.filament_length, shared.filament_length),
+                hook_length=_pick(slot.hook_length, shared.hook_length),
+                hook_bend=fil.bend * _pick(slot.hook_bend_ratio, hook.bend_ratio),
+                motor=motor,
+                polymorph=mine,
+            )
+        )
+    return flagella
+
+
+def _pick(value, default):
+    return default if value is None else value
+
+
+def tracer_points(c: Config, scene: Scene) -> np.ndarray:
+    """Initial tracer positions (T, 3) um: explicit, or seeded about the mean motor axis."""
+    tr = c.tracers
+    if tr.points is not None:
+        return np.asarray(tr.points, float).reshape(-1, 3)
+    if tr.count == 0:
+        return np.zeros((0, 3))
+    motors = [fl.motor for fl in scene.flagella if fl.motor is not None]
+    base = np.mean([m.position for m in motors], axis=0)
+    axis = np.mean([m.axis for m in motors], axis=0)
+    axis /= np.linalg.norm(axis)
+    height = tr.height if tr.height is not None else float(np.max((scene.X0 - base) @ axis))
+    rng = np.random.default_rng(tr.seed)
+    r = tr.radius * np.sqrt(rng.random(tr.count))
+    th = 2 * np.pi * rng.random(tr.count)
+    z = height * rng.random(tr.count)
+    Q = align_z(axis)
+    local = np.stack([r * np.cos(th), r * np.sin(th), z], axis=1)
+    return base + local @ Q.T
 
 
 def build_scene_from(c: Config) -> Scene:
     """The packed scene the configuration describes."""
-    return build_scene(
+    scene = build_scene(
         flagella_from(c),
         ds=c.discretization.ds,
         eps=blob_size(c),
         fluid=Fluid(viscosity=c.fluid.viscosity, drag=c.fluid.drag),
+        contact=Contact(stiffness=c.contact.stiffness, distance=c.contact.distance),
     )
+    return dataclasses.replace(scene, tracers0=tracer_points(c, scene))
 
 
 def flux_disk(c: Config, scene: Scene) -> Disk:

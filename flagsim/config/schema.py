@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from hydra.core.config_store import ConfigStore
-from omegaconf import MISSING  # noqa: F401  (re-exported for YAML authors)
+from omegaconf import MISSING
 
 
 @dataclass
@@ -38,16 +38,89 @@ class FlagellumConfig:
 
 
 @dataclass
+class FormConfig:
+    pitch: float = MISSING  # um
+    radius: float = MISSING  # um
+    handedness: int = MISSING  # -1 left-handed, +1 right-handed
+
+
+@dataclass
+class PolymorphConfig:
+    # Prescribed polymorphic transformations (Sec. II B).  No schedule while start and
+    # times are both null.  Transition i starts at start + i * interval (or at times[i])
+    # and turns the filament into sequence[i], behind a kink running at kink_speed.
+    start: float | None = None  # s, t_ns of the paper
+    interval: float = 0.1  # s, t_sc - t_ns = t_cn - t_sc
+    times: list[float] | None = None  # s, explicit start times (instead of start/interval)
+    sequence: list[str] = field(default_factory=lambda: ["semicoiled", "curly1", "normal"])
+    kink_speed: float = 90.0  # v_k, um/s
+    flagella: list[int] | None = None  # indices (from 0) of the flagella that cycle; null: all
+    forms: dict[str, FormConfig] = field(default_factory=dict)  # extra forms by name
+
+
+@dataclass
+class MotorStepConfig:
+    time: float = MISSING  # s
+    rate: float = MISSING  # Hz from this time on
+
+
+@dataclass
 class MotorConfig:
     rate: float = 100.0  # Hz; > 0 counterclockwise seen from the filament looking at the motor
     # True: the motor node's load goes into the fluid (flagellum force- and torque-free);
     # False: the tether absorbs it (the fluid feels the motor's net thrust and torque).
     tether_reaction_on_fluid: bool = True
+    # With a polymorph schedule the motor reverses with it (Fig. 5): from each transition on
+    # it turns at rate x H(form) / H(rest form), i.e. CW while the filament turns
+    # right-handed.  An explicit schedule (piecewise-constant steps) replaces that.
+    follow_polymorph: bool = True
+    schedule: list[MotorStepConfig] = field(default_factory=list)
+
+
+@dataclass
+class FlagellumSlot:
+    # Per-flagellum settings; null keeps the layout's placement or the shared default.
+    position: list[float] | None = None  # motor position, um
+    axis: list[float] | None = None  # motor axis (D^3 of the tethered triad)
+    form: str | None = None
+    filament_length: float | None = None  # um
+    hook_length: float | None = None  # um
+    hook_bend_ratio: float | None = None
+    rate: float | None = None  # Hz
 
 
 @dataclass
 class SceneConfig:
-    layout: str = "single"  # single: one motor at the origin, axis +z
+    # single: one motor at the origin, axis +z | ring: n motors on a circle (Fig. 8) |
+    # parallel: two, `separation` apart (Fig. 10) | angled: two whose axes make 2 half_angle
+    # (Fig. 11) | central: three around a central one (Figs. 12-14; the central is last) |
+    # list: one entry of `flagella` per flagellum, each with its position and axis
+    layout: str = "single"
+    n: int = 4  # ring: number of flagella
+    radius: float = 0.8644  # ring: radius, um
+    separation: float = 1.2  # parallel, angled: distance between the two motors, um
+    half_angle: float = 10.0  # angled: phi, degrees (> 0 the axes splay apart)
+    tilt: float = 15.0  # central: lean of the outer axes away from the centre, degrees
+    tip_distance: float = 2.45  # central: initial distance of each outer tip to the central one, um
+    flagella: list[FlagellumSlot] = field(default_factory=list)  # per-flagellum settings
+
+
+@dataclass
+class ContactConfig:
+    stiffness: float = 100.0  # C_s, g/s^2
+    distance: float = 0.08  # D_m, um
+
+
+@dataclass
+class TracerConfig:
+    # Passive fluid markers (gray in Figs. 5, 8): `count` seeded at random (with `seed`) in a
+    # cylinder of `radius` um about the mean motor axis, from the motors to `height` um
+    # (null: the reference flagellum's reach); or the explicit `points`.
+    count: int = 0
+    radius: float = 1.5  # um
+    height: float | None = None  # um
+    seed: int = 0
+    points: list[list[float]] | None = None  # um
 
 
 @dataclass
@@ -67,6 +140,7 @@ class DiscretizationConfig:
 class SolverConfig:
     dt: float = 1.0e-7  # time step, s (paper: 1.25e-7 at ds = 0.03, at the edge of stability)
     integrator: str = "euler"  # euler
+    max_strain: float = 1.0  # stop the run if a shear/stretch strain passes this (blow-up guard)
 
 
 @dataclass
@@ -83,6 +157,7 @@ class FluxConfig:
 class OutputConfig:
     every: float = 1.0e-4  # output cadence, s of simulated time (rounded to whole steps)
     file: str = "result.h5"  # written into the job's output directory
+    flush_every: int = 10  # frames between flushes to disk (a killed run keeps what is flushed)
     flux: FluxConfig = field(default_factory=FluxConfig)
     progress: bool | None = None  # progress bar; None: only on an interactive terminal
 
@@ -92,6 +167,9 @@ class Config:
     scene: SceneConfig = field(default_factory=SceneConfig)
     flagellum: FlagellumConfig = field(default_factory=FlagellumConfig)
     motor: MotorConfig = field(default_factory=MotorConfig)
+    polymorph: PolymorphConfig = field(default_factory=PolymorphConfig)
+    contact: ContactConfig = field(default_factory=ContactConfig)
+    tracers: TracerConfig = field(default_factory=TracerConfig)
     fluid: FluidConfig = field(default_factory=FluidConfig)
     discretization: DiscretizationConfig = field(default_factory=DiscretizationConfig)
     solver: SolverConfig = field(default_factory=SolverConfig)
@@ -103,4 +181,3 @@ def register() -> None:
     """Register the schema so conf/config.yaml can extend it."""
     cs = ConfigStore.instance()
     cs.store(name="flagsim_schema", node=Config)
-    cs.store(group="scene", name="scene_schema", node=SceneConfig)

@@ -1,18 +1,73 @@
-"""State -> velocities: elastic loads, regularized Stokes flow, slip and motor constraints.
+"""State -> velocities: elastic loads, contact, regularized Stokes flow, slip, motors.
 
-Eqs. (14), (16)-(18): every node applies its elastic load (g, m) to the fluid as a
-regularized Stokeslet and rotlet; the centreline moves with the fluid plus the slip
--(1/alpha) f = g / (alpha ds), the triads rotate with the fluid's angular velocity
-w = 1/2 curl u.  Motor nodes are held at the tether and turned with the motor.
+Eqs. (14), (16)-(18): every node applies its elastic and repulsive load (g, m) to the fluid
+as a regularized Stokeslet and rotlet; the centreline moves with the fluid plus the slip
+-(1/alpha)(f + f^r) = g / (alpha ds); the triads turn with the fluid's angular velocity
+w = 1/2 curl u.  Motor nodes are held at the tether and turned with the motor; passive
+tracers move with u.
+
+A scene pays only for what it models: no contact search with one flagellum (or while no
+two flagella's bounding boxes are within reach), no polymorph work without a schedule or
+between kinks, no tracer work without tracers.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
+from flagsim.kernels.contact import add_repulsion, boxes_within
 from flagsim.kernels.rod import energies, hold_motors, loads
-from flagsim.kernels.stokes import rs_uw_soa
+from flagsim.kernels.stokes import rs_u_soa, rs_uw_soa
+from flagsim.model.polymorph import PolymorphSchedule
 from flagsim.model.scene import Scene
+
+
+@dataclass
+class State:
+    """Positions X (N, 3) um, triads D (N, 3, 3), tracer positions P (T, 3) um."""
+
+    X: np.ndarray
+    D: np.ndarray
+    P: np.ndarray
+
+    def copy(self) -> State:
+        return State(self.X.copy(), self.D.copy(), self.P.copy())
+
+
+class _Polymorph:
+    """Intrinsic strain of one scheduled flagellum's segments as its kinks run (Fig. 3)."""
+
+    def __init__(self, scene: Scene, f: int, schedule: PolymorphSchedule):
+        first = scene.offsets[f] - f  # segments of flagellum f are contiguous in scene.seg
+        self.segments = slice(first, first + scene.offsets[f + 1] - scene.offsets[f] - 1)
+        self.s_mid = scene.s[scene.seg[self.segments]] + 0.5 * scene.ds[self.segments]
+        self.base = scene.omega0[self.segments].copy()
+        self.schedule = schedule
+        rest = scene.flagella[f].form
+        forms = [rest] + [form for _, form in schedule.transitions]
+        self.scale = np.array(
+            [(f.kappa0 / rest.kappa0, f.kappa0 / rest.kappa0, f.tau0 / rest.tau0) for f in forms]
+        )
+        # While no kink is on the filament the state is constant: between these windows.
+        length = self.s_mid[-1] + 0.5 * scene.ds[self.segments][-1]
+        self.windows = [(t0, t0 + length / schedule.kink_speed) for t0 in schedule.times]
+        self.state = np.zeros(self.s_mid.size, dtype=np.int64)
+        self._steady = (np.inf, -np.inf)  # interval of t over which self.state holds
+
+    def update(self, t: float, omega0: np.ndarray) -> None:
+        lo, hi = self._steady
+        if lo <= t < hi:
+            return
+        self.state = self.schedule.state(self.s_mid, t)
+        omega0[self.segments] = self.base * self.scale[self.state]
+        if any(a <= t <= b for a, b in self.windows):
+            self._steady = (np.inf, -np.inf)
+        else:
+            before = [b for _, b in self.windows if b < t]
+            after = [a for a, _ in self.windows if a > t]
+            self._steady = (max(before, default=-np.inf), min(after, default=np.inf))
 
 
 class Model:
@@ -25,11 +80,21 @@ class Model:
         self.m = np.zeros((n, 3))
         self.omega = np.zeros((nseg, 3))
         self.sigma = np.zeros((nseg, 3))
+        self.omega0 = scene.omega0.copy()
+        self.contact_pairs = 0
         self._uw = np.empty((6, n))
+        self._u_tracers = np.empty((3, scene.tracers0.shape[0]))
         self._slip = 1.0 / (scene.fluid.drag * scene.ds_node)[:, None]
-        tethered = [f for f, k in enumerate(scene.motor_node) if k >= 0]
+        self._contact = scene.n_flagella > 1
+        self._polymorphs = [
+            _Polymorph(scene, f, fl.polymorph)
+            for f, fl in enumerate(scene.flagella)
+            if fl.polymorph is not None and fl.polymorph.transitions
+        ]
         self._motors = [
-            (scene.motor_node[f], scene.flagella[f].motor, scene.motor_base[f]) for f in tethered
+            (scene.motor_node[f], scene.flagella[f].motor, scene.motor_base[f])
+            for f in range(scene.n_flagella)
+            if scene.motor_node[f] >= 0
         ]
         self._silent = np.array(
             [k for k, mot, _ in self._motors if not mot.tether_reaction_on_fluid], dtype=np.int64
@@ -38,42 +103,63 @@ class Model:
         self._held_at = np.array([mot.position for _, mot, _ in self._motors]).reshape(-1, 3)
         self._base = np.array([base for _, _, base in self._motors]).reshape(-1, 3, 3)
 
-    def loads(self, X: np.ndarray, D: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def polymorph_state(self) -> np.ndarray:
+        """Form index per segment (S,): 0 the rest form, i after the i-th transition."""
+        state = np.zeros(self.scene.seg.size, dtype=np.int64)
+        for p in self._polymorphs:
+            state[p.segments] = p.state
+        return state
+
+    def loads(self, X: np.ndarray, D: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Force and torque (N, 3) each node applies to the fluid [g um/s^2, g um^2/s^2]."""
         sc = self.scene
-        loads(X, D, sc.seg, sc.ds, sc.a, sc.b, sc.omega0, self.g, self.m, self.omega, self.sigma)
+        for p in self._polymorphs:
+            p.update(t, self.omega0)
+        loads(X, D, sc.seg, sc.ds, sc.a, sc.b, self.omega0, self.g, self.m, self.omega, self.sigma)
+        if self._contact and boxes_within(X, sc.offsets, sc.contact.distance):
+            self.contact_pairs = add_repulsion(
+                X, sc.owner, sc.ds_node, sc.contact.distance, sc.contact.stiffness, self.g
+            )
+        else:
+            self.contact_pairs = 0
         if self._silent.size:
             self.g[self._silent] = 0.0
             self.m[self._silent] = 0.0
         return self.g, self.m
 
-    def rates(self, X: np.ndarray, D: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
-        """Node velocity V (N, 3) [um/s] and triad angular velocity W (N, 3) [rad/s]."""
-        g, m = self.loads(X, D)
-        x = np.ascontiguousarray(X.T)
-        rs_uw_soa(
-            x,
-            x,
-            np.ascontiguousarray(g.T),
-            np.ascontiguousarray(m.T),
-            self.scene.eps,
-            self.scene.fluid.viscosity,
-            self._uw,
-        )
+    def rates(self, state: State, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Node velocity V (N, 3) um/s, triad angular velocity W (N, 3) rad/s, tracer
+        velocity U (T, 3) um/s.  V and W of motor nodes are left as the fluid's:
+        :meth:`constrain`, which every stepper calls after each update, overrides them."""
+        g, m = self.loads(state.X, state.D, t)
+        sc = self.scene
+        x = np.ascontiguousarray(state.X.T)
+        gt, mt = np.ascontiguousarray(g.T), np.ascontiguousarray(m.T)
+        rs_uw_soa(x, x, gt, mt, sc.eps, sc.fluid.viscosity, self._uw)
         V = self._uw[:3].T + g * self._slip
         W = np.ascontiguousarray(self._uw[3:].T)
-        if self._held.size:
-            V[self._held] = 0.0
-            W[self._held] = 0.0
-        return V, W
+        if state.P.shape[0]:
+            p = np.ascontiguousarray(state.P.T)
+            rs_u_soa(p, x, gt, mt, sc.eps, sc.fluid.viscosity, self._u_tracers)
+            U = self._u_tracers.T
+        else:
+            U = state.P
+        return V, W, U
 
-    def constrain(self, X: np.ndarray, D: np.ndarray, t: float) -> None:
+    def constrain(self, state: State, t: float) -> None:
         """Hold motor nodes at their tether and set their triads to the motor's at time t."""
         angles = np.array([mot.angle(t) for _, mot, _ in self._motors])
-        hold_motors(X, D, self._held, self._held_at, self._base, angles)
+        hold_motors(state.X, state.D, self._held, self._held_at, self._base, angles)
 
-    def energy(self, X: np.ndarray, D: np.ndarray) -> np.ndarray:
-        """Elastic energy per segment (S, 4): bend, twist, shear, stretch [g um^2/s^2]."""
-        self.loads(X, D)
+    def initial_state(self) -> State:
+        """The scene's reference configuration with the motors at t = 0."""
         sc = self.scene
-        return energies(self.omega, self.sigma, sc.a, sc.b, sc.omega0, sc.ds)
+        state = State(sc.X0.copy(), sc.D0.copy(), sc.tracers0.copy())
+        self.constrain(state, 0.0)
+        return state
+
+    def energy(self, state: State, t: float) -> np.ndarray:
+        """Elastic energy per segment (S, 4): bend, twist, shear, stretch [g um^2/s^2]."""
+        self.loads(state.X, state.D, t)
+        sc = self.scene
+        return energies(self.omega, self.sigma, sc.a, sc.b, self.omega0, sc.ds)

@@ -1,4 +1,4 @@
-"""Time steppers.  A stepper maps (model, X, D, t, dt) to the state at t + dt.
+"""Time steppers.  A stepper maps (model, state, t, dt) to the state at t + dt.
 
 Positions advance with the velocity; triads turn rigidly by W dt (Rodrigues), so they stay
 orthonormal to round-off whatever the scheme.
@@ -10,20 +10,20 @@ from collections.abc import Callable
 
 import numpy as np
 
-from flagsim.dynamics.rhs import Model
+from flagsim.dynamics.rhs import Model, State
 from flagsim.kernels.rod import rotate_frames
 
-Stepper = Callable[[Model, np.ndarray, np.ndarray, float, float], tuple[np.ndarray, np.ndarray]]
+Stepper = Callable[[Model, State, float, float], State]
 
 
-def euler(model: Model, X: np.ndarray, D: np.ndarray, t: float, dt: float):
+def euler(model: Model, state: State, t: float, dt: float) -> State:
     """Forward Euler, as in the paper (Eqs. 17-18)."""
-    V, W = model.rates(X, D, t)
-    Xn = X + dt * V
-    Dn = np.empty_like(D)
-    rotate_frames(D, W, dt, Dn)
-    model.constrain(Xn, Dn, t + dt)
-    return Xn, Dn
+    V, W, U = model.rates(state, t)
+    D = np.empty_like(state.D)
+    rotate_frames(state.D, W, dt, D)
+    new = State(state.X + dt * V, D, state.P + dt * U)
+    model.constrain(new, t + dt)
+    return new
 
 
 STEPPERS: dict[str, Stepper] = {"euler": euler}

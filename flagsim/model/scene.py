@@ -25,12 +25,21 @@ class Fluid:
 
 
 @dataclass(frozen=True)
+class Contact:
+    """Repulsion between flagella: stiffness C_s [g/s^2] within distance D_m [um] (Table II)."""
+
+    stiffness: float = 100.0
+    distance: float = 0.08
+
+
+@dataclass(frozen=True)
 class Scene:
     """Packed reference state and per-segment parameters (see module docstring).
 
     Nodes: X0 (N, 3) um, D0 (N, 3, 3), s (N,) arc length um, ds_node (N,) um.
     Segments: seg (S,) first node, ds (S,), a (S, 3), b (S, 3), omega0 (S, 3).
-    Flagella: offsets (F+1,), motor_node (F,) node index or -1, motor_base (F, 3, 3).
+    Flagella: offsets (F+1,), owner (N,) flagellum of each node, motor_node (F,) node index
+    or -1, motor_base (F, 3, 3).  Passive tracers: tracers0 (T, 3) um.
     """
 
     flagella: tuple[Flagellum, ...]
@@ -44,14 +53,21 @@ class Scene:
     b: np.ndarray
     omega0: np.ndarray
     offsets: np.ndarray
+    owner: np.ndarray
     motor_node: np.ndarray
     motor_base: np.ndarray
     eps: float
     fluid: Fluid
+    contact: Contact
+    tracers0: np.ndarray
 
     @property
     def n_nodes(self) -> int:
         return self.X0.shape[0]
+
+    @property
+    def n_flagella(self) -> int:
+        return self.offsets.size - 1
 
     def view(self, array: np.ndarray, f: int) -> np.ndarray:
         """Flagellum f's slice of a per-node array."""
@@ -63,8 +79,13 @@ def build_scene(
     ds: float,
     eps: float,
     fluid: Fluid | None = None,
+    contact: Contact | None = None,
+    tracers: np.ndarray | None = None,
 ) -> Scene:
-    """Pack ``flagella`` at point spacing ``ds`` (um) with blob size ``eps`` (um)."""
+    """Pack ``flagella`` at point spacing ``ds`` (um) with blob size ``eps`` (um).
+
+    ``tracers`` (T, 3): initial positions (um) of passive fluid markers.
+    """
     parts = []
     for fl in flagella:
         ref = reference_rod(fl.form, fl.hook_length, fl.filament_length, ds, fl.ramp)
@@ -98,8 +119,11 @@ def build_scene(
         b=np.concatenate([p[4] for p in parts]),
         omega0=np.concatenate([p[0].omega0 for p in parts]),
         offsets=offsets,
+        owner=np.repeat(np.arange(len(sizes)), sizes).astype(np.int64),
         motor_node=motor_node,
         motor_base=np.stack([p[5] for p in parts]),
         eps=float(eps),
         fluid=fluid or Fluid(),
+        contact=contact or Contact(),
+        tracers0=np.zeros((0, 3)) if tracers is None else np.asarray(tracers, float).reshape(-1, 3),
     )

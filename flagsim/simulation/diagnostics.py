@@ -1,82 +1,159 @@
-"""Diagnostics recorded at output cadence, and the dataset they make."""
+"""What is recorded at output cadence: the variables of the dataset and one frame of them.
+
+:class:`FrameSpec` knows the dataset's layout for a scene (dimensions, units, long names)
+and computes one frame from a simulation; the writers in :mod:`flagsim.simulation.output`
+store frames in memory or append them to a file.  Per-flagellum arrays are padded to the
+longest flagellum (NaN, or -1 for integers).
+"""
 
 from __future__ import annotations
 
 import numpy as np
-import xarray as xr
 
 from flagsim.hydro import Disk, disk_quadrature, rs_velocity
+from flagsim.model.scene import Scene
 
 ENERGY_KINDS = ("bend", "twist", "shear", "stretch")
 
 
-class Recorder:
-    """Every ``every`` steps, store positions, elastic energies and the flux through ``disk``."""
+class FrameSpec:
+    """Dataset layout of a scene and the frame computation."""
 
-    def __init__(self, every: int, disk: Disk):
-        self.every = every
+    def __init__(self, scene: Scene, disk: Disk):
+        self.scene = scene
         self.disk = disk
         self._quad = disk_quadrature(disk)
         self._normal = np.asarray(disk.normal, float)
-        self.t: list[float] = []
-        self.X: list[np.ndarray] = []
-        self.energy: list[np.ndarray] = []
-        self.flux: list[float] = []
-
-    def __call__(self, sim) -> None:
-        if self.t and sim.t <= self.t[-1]:
-            return
-        model = sim.model
-        e = model.energy(sim.X, sim.D)  # also leaves this state's loads in model.g, model.m
-        pts, w = self._quad
-        u = rs_velocity(pts, sim.X, model.g, model.m, model.scene.eps, model.scene.fluid.viscosity)
-        self.t.append(sim.t)
-        self.X.append(sim.X.copy())
-        self.energy.append(e.sum(axis=0))
-        self.flux.append(float(w @ (u @ self._normal)))
-
-    def dataset(self, scene) -> xr.Dataset:
-        """Frames so far as a self-describing dataset (units in attributes)."""
         sizes = np.diff(scene.offsets)
-        nf, npt = sizes.size, int(sizes.max())
-        # Flagella with fewer points are padded with NaN; s is the longest one's.
-        X = np.full((len(self.t), nf, npt, 3), np.nan)
-        frames = np.asarray(self.X).reshape(len(self.t), scene.n_nodes, 3)
-        for f in range(nf):
-            X[:, f, : sizes[f]] = scene.view(frames.swapaxes(0, 1), f).swapaxes(0, 1)
-        s = scene.view(scene.s, int(np.argmax(sizes)))
-        energy = np.asarray(self.energy).reshape(-1, len(ENERGY_KINDS))
-        return xr.Dataset(
-            {
-                "X": (
-                    ("time", "flagellum", "point", "xyz"),
-                    X,
-                    {"units": "um", "long_name": "centreline position"},
-                ),
-                "energy": (
-                    ("time", "kind"),
-                    energy,
-                    {"units": "g um2 s-2", "long_name": "elastic energy, Eq. (11)"},
-                ),
-                "flux": (
-                    ("time",),
-                    np.asarray(self.flux),
-                    {
-                        "units": "um3 s-1",
-                        "long_name": "volumetric flux through the disk along its normal",
-                    },
-                ),
-            },
-            coords={
-                "time": ("time", np.asarray(self.t), {"units": "s"}),
-                "s": ("point", s, {"units": "um", "long_name": "arc length from the motor"}),
-                "kind": ("kind", list(ENERGY_KINDS)),
-                "xyz": ("xyz", ["x", "y", "z"]),
-                "flagellum": ("flagellum", np.arange(nf)),
-            },
-            attrs={
-                "flux_disk_center_um": list(self.disk.center),
-                "flux_disk_normal": list(self.disk.normal),
-                "flux_disk_radius_um": self.disk.radius,
-            },
-        )
+        self.n_points = int(sizes.max())
+        self._nodes = _padding(scene.offsets, self.n_points)
+        seg_offsets = scene.offsets - np.arange(scene.n_flagella + 1)
+        self._segs = _padding(seg_offsets, self.n_points - 1)
+        self._tips = scene.offsets[1:] - 1
+        self.has_polymorph = any(fl.polymorph is not None for fl in scene.flagella)
+        self.n_tracers = scene.tracers0.shape[0]
+
+    def coords(self) -> dict[str, tuple]:
+        """Static coordinates: name -> (dims, values, attrs)."""
+        sc = self.scene
+        s = sc.view(sc.s, int(np.argmax(np.diff(sc.offsets))))
+        return {
+            "s": (("point",), s, {"units": "um", "long_name": "arc length from the motor"}),
+            "s_segment": (
+                ("segment",),
+                0.5 * (s[1:] + s[:-1]),
+                {"units": "um", "long_name": "arc length of segment midpoints"},
+            ),
+            "kind": (("kind",), np.array(ENERGY_KINDS, dtype=object), {}),
+            "xyz": (("xyz",), np.array(["x", "y", "z"], dtype=object), {}),
+            "flagellum": (("flagellum",), np.arange(sc.n_flagella), {}),
+        }
+
+    def variables(self) -> dict[str, tuple]:
+        """Per-frame variables: name -> (dims after time, dtype, attrs)."""
+        v = {
+            "X": (
+                ("flagellum", "point", "xyz"),
+                "f8",
+                {"units": "um", "long_name": "centreline position"},
+            ),
+            "tip": (
+                ("flagellum", "xyz"),
+                "f8",
+                {"units": "um", "long_name": "position of the free end"},
+            ),
+            "torsion": (
+                ("flagellum", "segment"),
+                "f8",
+                {"units": "um-1", "long_name": "torsion dD1/ds . D2 (< 0 left-handed)"},
+            ),
+            "motor_rate": (
+                ("flagellum",),
+                "f8",
+                {"units": "Hz", "long_name": "motor rate (> 0 counterclockwise)"},
+            ),
+            "energy": (
+                ("kind",),
+                "f8",
+                {"units": "g um2 s-2", "long_name": "elastic energy, Eq. (11)"},
+            ),
+            "flux": (
+                (),
+                "f8",
+                {
+                    "units": "um3 s-1",
+                    "long_name": "volumetric flux through the disk along its normal",
+                },
+            ),
+        }
+        if self.has_polymorph:
+            v["polymorph"] = (
+                ("flagellum", "segment"),
+                "i8",
+                {"long_name": "polymorph state: 0 rest form, i after transition i"},
+            )
+        if self.n_tracers:
+            v["tracers"] = (
+                ("tracer", "xyz"),
+                "f8",
+                {"units": "um", "long_name": "passive tracer position"},
+            )
+        return v
+
+    def sizes(self) -> dict[str, int]:
+        sc = self.scene
+        return {
+            "flagellum": sc.n_flagella,
+            "point": self.n_points,
+            "segment": self.n_points - 1,
+            "xyz": 3,
+            "kind": len(ENERGY_KINDS),
+            "tracer": self.n_tracers,
+        }
+
+    def frame(self, sim) -> dict[str, np.ndarray]:
+        """The per-frame variables at the simulation's current state."""
+        model, state = sim.model, sim.state
+        sc = self.scene
+        e = model.energy(state, sim.t)  # leaves this state's loads and strains in the model
+        pts, w = self._quad
+        u = rs_velocity(pts, state.X, model.g, model.m, sc.eps, sc.fluid.viscosity)
+        out = {
+            "X": _pad(state.X, self._nodes),
+            "tip": state.X[self._tips],
+            "torsion": _pad(model.omega[:, 2], self._segs),
+            "motor_rate": np.array(
+                [fl.motor.rate_at(sim.t) if fl.motor else 0.0 for fl in sc.flagella]
+            ),
+            "energy": e.sum(axis=0),
+            "flux": np.array(float(w @ (u @ self._normal))),
+        }
+        if self.has_polymorph:
+            out["polymorph"] = _pad(model.polymorph_state(), self._segs, fill=-1)
+        if self.n_tracers:
+            out["tracers"] = state.P.copy()
+        return out
+
+    def attrs(self) -> dict:
+        return {
+            "flux_disk_center_um": list(self.disk.center),
+            "flux_disk_normal": list(self.disk.normal),
+            "flux_disk_radius_um": self.disk.radius,
+            "n_points": np.diff(self.scene.offsets).tolist(),
+        }
+
+
+def _padding(offsets: np.ndarray, width: int) -> np.ndarray:
+    """Index (F, width) into a packed array, -1 where a flagellum is shorter."""
+    idx = np.full((offsets.size - 1, width), -1, dtype=np.int64)
+    for f in range(offsets.size - 1):
+        n = offsets[f + 1] - offsets[f]
+        idx[f, :n] = offsets[f] + np.arange(n)
+    return idx
+
+
+def _pad(packed: np.ndarray, idx: np.ndarray, fill=np.nan) -> np.ndarray:
+    out = packed[np.maximum(idx, 0)]
+    out = out.astype(np.result_type(out, np.asarray(fill)), copy=False)
+    out[idx < 0] = fill
+    return out

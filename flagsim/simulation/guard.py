@@ -15,13 +15,13 @@ class BlowupGuard:
     Uses the strains the last right-hand side left in the model, so it costs almost nothing.
     """
 
-    def __init__(self, every: int, max_strain: float = 0.5):
+    def __init__(self, every: int, max_strain: float = 1.0):
         self.every = every
         self.max_strain = max_strain
 
     def __call__(self, sim) -> None:
         model = sim.model
-        bad_x = ~np.isfinite(sim.X).all(axis=1)
+        bad_x = ~np.isfinite(sim.state.X).all(axis=1)
         strain = np.abs(model.sigma).max(axis=1)
         bad_s = ~(strain <= self.max_strain)
         if not (bad_x.any() or bad_s.any()):

@@ -10,9 +10,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Protocol
 
-import numpy as np
-
-from flagsim.dynamics.rhs import Model
+from flagsim.dynamics.rhs import Model, State
 from flagsim.dynamics.steppers import Stepper
 
 
@@ -28,7 +26,7 @@ def steps_between(interval: float, dt: float) -> int:
 
 
 class Simulation:
-    """Advance ``model`` from (X, D) at t0 by ``n_steps`` steps of ``dt`` (s)."""
+    """Advance ``model`` from ``state`` at t0 by ``n_steps`` steps of ``dt`` (s)."""
 
     def __init__(
         self,
@@ -36,8 +34,7 @@ class Simulation:
         stepper: Stepper,
         dt: float,
         n_steps: int,
-        X: np.ndarray,
-        D: np.ndarray,
+        state: State,
         t0: float = 0.0,
         callbacks: Sequence[Callback] = (),
     ):
@@ -47,8 +44,7 @@ class Simulation:
         self.n_steps = n_steps
         self.step = 0
         self.t0 = t0
-        self.X = X
-        self.D = D
+        self.state = state
         self.callbacks = list(callbacks)
 
     @property
@@ -65,7 +61,7 @@ class Simulation:
         try:
             self._notify()
             while self.step < self.n_steps:
-                self.X, self.D = self.stepper(self.model, self.X, self.D, self.t, self.dt)
+                self.state = self.stepper(self.model, self.state, self.t, self.dt)
                 self.step += 1
                 self._notify()
         finally:

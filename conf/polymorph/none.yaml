@@ -1,0 +1,3 @@
+# No polymorphic transformations: every filament keeps its rest form.
+start: null
+times: null
