@@ -9,3 +9,9 @@ defaults:
   - _self_
 
 t_end: 0.01  # s
+
+hydra:
+  job_logging:
+    handlers:
+      console:
+        stream: ext://sys.stderr  # logs and errors on stderr; stdout says where results are

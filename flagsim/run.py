@@ -9,25 +9,33 @@ import xarray as xr
 from omegaconf import DictConfig, OmegaConf
 
 import flagsim
-from flagsim.config.build import build_scene_from, flux_disk, to_config
+from flagsim.config.build import ConfigError, build_scene_from, flux_disk, to_config
 from flagsim.config.schema import Config
-from flagsim.dynamics.rhs import Model
+from flagsim.dynamics.rhs import Model, State
 from flagsim.dynamics.steppers import STEPPERS
 from flagsim.simulation.diagnostics import FrameSpec
 from flagsim.simulation.guard import BlowupGuard
 from flagsim.simulation.loop import Simulation, steps_between
-from flagsim.simulation.output import MemoryWriter, NetCDFWriter
+from flagsim.simulation.output import MemoryWriter, NetCDFWriter, load_checkpoint
 from flagsim.simulation.progress import Progress, interactive
 
 
+def checkpoint_path(output: str | Path) -> Path:
+    """Where the checkpoint of the result ``output`` lives."""
+    return Path(output).with_suffix(".ckpt.npz")
+
+
 def simulate(
-    cfg: Config | DictConfig | dict[str, Any] | None = None, output: str | Path | None = None
+    cfg: Config | DictConfig | dict[str, Any] | None = None,
+    output: str | Path | None = None,
 ) -> xr.Dataset:
     """Run the configured scene to ``t_end`` and return its dataset.
 
     ``cfg`` is merged over the defaults (Table II) and validated first.  With ``output`` the
     frames are appended to that netCDF4/HDF5 file as the run goes (a run that stops early
-    keeps every flushed frame) and the dataset returned is read back from it.
+    keeps every flushed frame), a checkpoint is kept beside it, and the dataset returned is
+    read back from the file.  An existing ``output`` is continued from its checkpoint if the
+    config says ``resume: true``, replaced if ``output.overwrite: true``, else refused.
     """
     config = to_config(cfg)
     scene = build_scene_from(config)
@@ -37,16 +45,35 @@ def simulate(
     every = steps_between(config.output.every, dt)
     spec = FrameSpec(scene, flux_disk(config, scene))
     attrs = run_attrs(config, scene, dt)
+    state, step0 = model.initial_state(), 0
     if output is None:
         writer = MemoryWriter(every, spec)
     else:
-        writer = NetCDFWriter(output, every, spec, attrs, flush_every=config.output.flush_every)
-    callbacks = [writer, BlowupGuard(min(every, 100), config.solver.max_strain)]
+        resume_from = None
+        if Path(output).exists() and config.resume:
+            step0, X, D, P = _resume_point(output, attrs["config"])
+            state = State(X, D, P)
+            resume_from = step0 * dt
+        elif Path(output).exists() and not config.output.overwrite:
+            raise ConfigError(
+                f"{output} exists: pass resume=true to continue that run from its checkpoint, "
+                "or output.overwrite=true to replace it"
+            )
+        writer = NetCDFWriter(
+            output,
+            every,
+            spec,
+            attrs,
+            flush_every=config.output.flush_every,
+            checkpoint=checkpoint_path(output),
+            resume_from=resume_from,
+        )
+    callbacks = [BlowupGuard(min(every, 100), config.solver.max_strain), writer]
     show = config.output.progress if config.output.progress is not None else interactive()
     if show:
         callbacks.append(Progress(max(1, n_steps // 500), n_steps * dt))
     stepper = STEPPERS[config.solver.integrator]
-    sim = Simulation(model, stepper, dt, n_steps, model.initial_state(), callbacks=callbacks)
+    sim = Simulation(model, stepper, dt, n_steps, state, step0=step0, callbacks=callbacks)
     sim.run()
     if output is None:
         return writer.dataset(attrs)
@@ -54,10 +81,35 @@ def simulate(
         return ds.load()
 
 
+def _comparable(config_yaml: str) -> dict:
+    """A stored config without the keys a resumed run may change."""
+    c = OmegaConf.to_container(OmegaConf.create(config_yaml))
+    for key in ("t_end", "resume"):
+        c.pop(key, None)
+    c.get("output", {}).pop("overwrite", None)
+    c.get("output", {}).pop("progress", None)
+    return c
+
+
+def _resume_point(output: str | Path, config_yaml: str):
+    ckpt = checkpoint_path(output)
+    if not ckpt.exists():
+        raise ConfigError(f"cannot resume {output}: no checkpoint {ckpt} beside it")
+    with xr.open_dataset(output, engine="h5netcdf") as ds:
+        stored = ds.attrs.get("config", "")
+    if _comparable(stored) != _comparable(config_yaml):
+        raise ConfigError(
+            f"cannot resume {output}: it was made with a different configuration (only t_end "
+            "may change on resume)"
+        )
+    return load_checkpoint(ckpt)
+
+
 def run_attrs(config: Config, scene, dt: float) -> dict:
     """Global attributes: the resolved config, versions, resolution and conventions."""
     return {
         "config": OmegaConf.to_yaml(OmegaConf.structured(config)),
+        "git_revision": git_revision(),
         "flagsim_version": flagsim.__version__,
         "eps_um": scene.eps,
         "ds_um": float(scene.ds[0]),
@@ -66,3 +118,21 @@ def run_attrs(config: Config, scene, dt: float) -> dict:
             "rate > 0: counterclockwise seen from the filament looking at the motor"
         ),
     }
+
+
+def git_revision() -> str:
+    """The source tree's git revision (with -dirty if modified), or 'unknown'."""
+    import subprocess
+
+    here = Path(__file__).resolve().parent
+    try:
+        rev = subprocess.run(
+            ["git", "describe", "--always", "--dirty", "--abbrev=12"],
+            cwd=here,
+            capture_output=True,
+            text=True,
+            timeout=5,
+        )
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    return rev.stdout.strip() if rev.returncode == 0 and rev.stdout.strip() else "unknown"

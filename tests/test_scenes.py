@@ -157,3 +157,20 @@ def test_seeded_tracers_start_in_their_cylinder():
     P = scene.tracers0
     assert P.shape == (50, 3)
     assert np.all(np.hypot(P[:, 0], P[:, 1]) <= 1.0) and np.all((P[:, 2] >= 0) & (P[:, 2] <= 2))
+
+
+def test_four_ccw_flagella_on_the_ring_come_together():
+    """Fig. 8: four normal flagella turned CCW at 100 Hz on the 0.8644 um ring draw their tips
+    together.  Coarse (ds = 0.1 um) but full-length filaments, over the first 35 ms."""
+    cfg = {
+        **COARSE,
+        "t_end": 0.035,
+        "output": {"every": 2.5e-3},
+        "scene": {"layout": "ring", "n": 4, "radius": 0.8644},
+    }
+    ds = flagsim.simulate(cfg)
+    tips = ds.tip.values
+    pairs = np.linalg.norm(tips[:, :, None] - tips[:, None, :], axis=-1)[:, *np.triu_indices(4, 1)]
+    mean = pairs.mean(axis=1)
+    assert mean[-1] < 0.95 * mean[0]
+    assert mean[-1] < mean[len(mean) // 2] - 0.04  # still closing at the end

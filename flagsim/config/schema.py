@@ -158,6 +158,7 @@ class OutputConfig:
     every: float = 1.0e-4  # output cadence, s of simulated time (rounded to whole steps)
     file: str = "result.h5"  # written into the job's output directory
     flush_every: int = 10  # frames between flushes to disk (a killed run keeps what is flushed)
+    overwrite: bool = False  # replace an existing result instead of refusing
     flux: FluxConfig = field(default_factory=FluxConfig)
     progress: bool | None = None  # progress bar; None: only on an interactive terminal
 
@@ -175,6 +176,7 @@ class Config:
     solver: SolverConfig = field(default_factory=SolverConfig)
     output: OutputConfig = field(default_factory=OutputConfig)
     t_end: float = 0.01  # simulated time, s
+    resume: bool = False  # continue an existing result from its checkpoint (same config)
 
 
 def register() -> None:

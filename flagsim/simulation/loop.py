@@ -26,7 +26,10 @@ def steps_between(interval: float, dt: float) -> int:
 
 
 class Simulation:
-    """Advance ``model`` from ``state`` at t0 by ``n_steps`` steps of ``dt`` (s)."""
+    """Advance ``model`` from ``state`` at step ``step0`` to step ``n_steps`` (dt in s).
+
+    Time is step x dt, so a run resumed at step k sees exactly the times of an uninterrupted one.
+    """
 
     def __init__(
         self,
@@ -35,22 +38,21 @@ class Simulation:
         dt: float,
         n_steps: int,
         state: State,
-        t0: float = 0.0,
+        step0: int = 0,
         callbacks: Sequence[Callback] = (),
     ):
         self.model = model
         self.stepper = stepper
         self.dt = dt
         self.n_steps = n_steps
-        self.step = 0
-        self.t0 = t0
+        self.step = step0
         self.state = state
         self.callbacks = list(callbacks)
 
     @property
     def t(self) -> float:
         """Simulated time (s); computed from the step count so it does not drift."""
-        return self.t0 + self.step * self.dt
+        return self.step * self.dt
 
     def _notify(self) -> None:
         for cb in self.callbacks:

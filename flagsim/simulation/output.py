@@ -50,10 +50,13 @@ class MemoryWriter:
 
 
 class NetCDFWriter:
-    """Append every ``every``-th frame to ``path``; flush every ``flush_every`` frames.
+    """Append every ``every``-th frame to ``path``, in batches of ``flush_every`` frames.
 
-    ``resume_from`` (s): reopen an existing file, drop its frames from that time on (they
-    are recomputed) and append after them.
+    Between batches the file is closed, so a killed run leaves a readable file holding every
+    frame of the batches written so far.  With ``checkpoint`` the state is saved there
+    after each batch, so :func:`resume_point` can continue the run from the last frame
+    on file.  ``resume_from`` (s): reopen an existing file, drop its frames from that time on
+    (they are recomputed) and append after them.
     """
 
     def __init__(
@@ -63,69 +66,82 @@ class NetCDFWriter:
         spec: FrameSpec,
         attrs: dict,
         flush_every: int = 10,
+        checkpoint: str | Path | None = None,
         resume_from: float | None = None,
     ):
         self.every = every
         self.spec = spec
         self.path = Path(path)
         self.flush_every = max(1, flush_every)
-        self._since_flush = 0
+        self.checkpoint = None if checkpoint is None else Path(checkpoint)
+        self._pending: list[tuple[float, dict[str, np.ndarray]]] = []
         if resume_from is None:
             self.path.parent.mkdir(parents=True, exist_ok=True)
-            self._f = h5netcdf.File(self.path, "w")
-            self._create(attrs)
+            with h5netcdf.File(self.path, "w") as f:
+                self._create(f, attrs)
             self._n = 0
         else:
-            self._f = h5netcdf.File(self.path, "a")
-            time = self._f.variables["time"][:]
-            self._n = int(np.searchsorted(time, resume_from - 1e-12))
-            self._f.resize_dimension("time", self._n)
-            self._f.attrs.update(_netcdf_attrs(attrs))
+            with h5netcdf.File(self.path, "a") as f:
+                time = f.variables["time"][:]
+                self._n = int(np.searchsorted(time, resume_from - 1e-12))
+                f.resize_dimension("time", self._n)
+                f.attrs.update(_netcdf_attrs(attrs))
 
-    def _create(self, attrs: dict) -> None:
-        f, spec = self._f, self.spec
+    def _create(self, f, attrs: dict) -> None:
+        spec = self.spec
         f.dimensions = {"time": None, **spec.sizes()}
         for name, (dims, values, vattrs) in spec.coords().items():
             dtype = h5py.string_dtype() if values.dtype == object else values.dtype
             var = f.create_variable(name, dims, dtype)
             var[...] = values
             var.attrs.update(vattrs)
-        t = f.create_variable("time", ("time",), "f8")
+        t = f.create_variable("time", ("time",), "f8", chunks=(256,))
         t.attrs.update(TIME_ATTRS)
         for name, (dims, dtype, vattrs) in spec.variables().items():
             shape = tuple(spec.sizes()[d] for d in dims)
             fill = np.nan if dtype == "f8" else -1
-            var = f.create_variable(
-                name,
-                ("time", *dims),
-                dtype,
-                chunks=(1, *shape) if shape else (64,),
-                fillvalue=fill,
-            )
+            chunks = (max(1, 2**16 // max(1, int(np.prod(shape)))), *shape)
+            var = f.create_variable(name, ("time", *dims), dtype, chunks=chunks, fillvalue=fill)
             var.attrs.update(vattrs)
         f.attrs.update(_netcdf_attrs({**spec.attrs(), **attrs}))
 
     def __call__(self, sim) -> None:
-        frame = self.spec.frame(sim)
-        f = self._f
-        self._n += 1
-        f.resize_dimension("time", self._n)
-        f.variables["time"][self._n - 1] = sim.t
-        for name, values in frame.items():
-            f.variables[name][self._n - 1, ...] = values
-        self._since_flush += 1
-        if self._since_flush >= self.flush_every:
-            self.flush()
+        self._pending.append((sim.t, self.spec.frame(sim)))
+        if len(self._pending) >= self.flush_every:
+            self.flush(sim)
 
-    def flush(self) -> None:
-        self._f.flush()
-        self._since_flush = 0
+    def flush(self, sim, status: dict | None = None) -> None:
+        """Write the pending frames (and ``status`` attributes), then the checkpoint."""
+        with h5netcdf.File(self.path, "a") as f:
+            if self._pending:
+                n0, self._n = self._n, self._n + len(self._pending)
+                f.resize_dimension("time", self._n)
+                f.variables["time"][n0:] = [t for t, _ in self._pending]
+                for name in self._pending[0][1]:
+                    f.variables[name][n0:, ...] = np.stack([fr[name] for _, fr in self._pending])
+            f.attrs.update(status or run_status(sim))
+        if self.checkpoint is not None and self._pending:
+            save_checkpoint(self.checkpoint, sim, self._pending[-1][0])
+        self._pending = []
 
     def finish(self, sim) -> None:
-        if self._f is not None:
-            self._f.attrs.update(run_status(sim))
-            self._f.close()
-            self._f = None
+        self.flush(sim, run_status(sim))
+
+
+def save_checkpoint(path: Path, sim, t_frame: float) -> None:
+    """The state at the last written frame (written atomically: a kill leaves the old one)."""
+    if t_frame != sim.t:
+        return  # the state in hand is not the frame's: keep the previous checkpoint
+    tmp = path.with_suffix(".tmp.npz")
+    st = sim.state
+    np.savez(tmp, step=sim.step, X=st.X, D=st.D, P=st.P)
+    tmp.replace(path)
+
+
+def load_checkpoint(path: Path):
+    """(step, X, D, P) saved by :func:`save_checkpoint`."""
+    with np.load(path) as z:
+        return int(z["step"]), z["X"], z["D"], z["P"]
 
 
 def run_status(sim) -> dict:

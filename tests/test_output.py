@@ -1,0 +1,88 @@
+"""Results on disk: a killed job keeps its frames and resumes to the same answer."""
+
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+import xarray as xr
+
+import flagsim
+from flagsim.config.build import ConfigError
+
+RUN = [
+    "discretization.ds=0.1",
+    "solver.dt=1e-6",
+    "flagellum.filament.length=2.94",
+    "output.every=5e-4",
+    "output.flush_every=2",
+    "t_end=0.05",
+]
+
+
+def job(run_dir, *extra):
+    return [sys.executable, "-m", "flagsim.cli.main", *RUN, *extra, f"hydra.run.dir={run_dir}"]
+
+
+def test_killed_job_keeps_its_frames_and_resumes_to_the_same_answer(tmp_path):
+    killed, whole = tmp_path / "killed", tmp_path / "whole"
+    p = subprocess.Popen(job(killed), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    result = killed / "result.h5"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:  # wait until a few batches are on disk
+        time.sleep(0.5)
+        try:
+            with xr.open_dataset(result, engine="h5netcdf") as ds:
+                if ds.sizes["time"] >= 6:
+                    break
+        except (OSError, KeyError, ValueError):
+            continue
+    p.send_signal(signal.SIGKILL)
+    p.wait()
+    with xr.open_dataset(result, engine="h5netcdf") as ds:
+        frames = ds.sizes["time"]
+        assert 6 <= frames < 101 and ds.attrs["complete"] == 0
+        assert np.isfinite(ds.X.values).all()
+    # a second plain run refuses to overwrite it
+    refused = subprocess.run(job(killed), capture_output=True, text=True)
+    assert refused.returncode != 0 and "resume=true" in refused.stderr
+    subprocess.run(job(killed, "resume=true"), check=True, capture_output=True)
+    subprocess.run(job(whole), check=True, capture_output=True)
+    with (
+        xr.open_dataset(result, engine="h5netcdf") as a,
+        xr.open_dataset(whole / "result.h5", engine="h5netcdf") as b,
+    ):
+        assert a.attrs["complete"] == 1 and a.sizes["time"] == b.sizes["time"] == 101
+        np.testing.assert_array_equal(a.time.values, b.time.values)
+        np.testing.assert_array_equal(a.X.values, b.X.values)
+        np.testing.assert_array_equal(a.flux.values, b.flux.values)
+
+
+def test_result_file_is_self_describing(tmp_path):
+    out = tmp_path / "r.h5"
+    cfg = {
+        "t_end": 1e-3,
+        "discretization": {"ds": 0.1},
+        "solver": {"dt": 1e-6},
+        "flagellum": {"filament": {"length": 2.94}},
+        "polymorph": {"start": 0.0},
+        "tracers": {"count": 3},
+        "output": {"every": 1e-4},
+    }
+    flagsim.simulate(cfg, output=out)
+    with xr.open_dataset(out, engine="h5netcdf") as ds:
+        for name in ("X", "tip", "flux", "energy", "torsion", "motor_rate", "polymorph", "tracers"):
+            assert name in ds, name
+            if name != "polymorph":
+                assert "units" in ds[name].attrs, name
+            assert "long_name" in ds[name].attrs, name
+        assert ds.time.attrs["units"] == "s" and ds.sizes["time"] == 11
+        assert ds.attrs["flagsim_version"] == flagsim.__version__
+        assert "git_revision" in ds.attrs and "kink_speed: 90.0" in ds.attrs["config"]
+    with pytest.raises(ConfigError, match="exists"):
+        flagsim.simulate(cfg, output=out)
+    with pytest.raises(ConfigError, match="different configuration"):
+        flagsim.simulate({**cfg, "resume": True, "motor": {"rate": 50.0}}, output=out)
+    flagsim.simulate({**cfg, "output": {"every": 1e-4, "overwrite": True}}, output=out)
