@@ -53,6 +53,8 @@ class _Polymorph:
         # While no kink is on the filament the state is constant: between these windows.
         length = self.s_mid[-1] + 0.5 * scene.ds[self.segments][-1]
         self.windows = [(t0, t0 + length / schedule.kink_speed) for t0 in schedule.times]
+        self._times = np.asarray(schedule.times)
+        self._delay = self.s_mid / schedule.kink_speed  # when each kink reaches each segment
         self.state = np.zeros(self.s_mid.size, dtype=np.int64)
         self._steady = (np.inf, -np.inf)  # interval of t over which self.state holds
 
@@ -60,10 +62,12 @@ class _Polymorph:
         lo, hi = self._steady
         if lo <= t < hi:
             return
-        self.state = self.schedule.state(self.s_mid, t)
-        omega0[self.segments] = self.base * self.scale[self.state]
+        state = np.searchsorted(self._times, t - self._delay)  # = schedule.state(s_mid, t)
+        if not np.array_equal(state, self.state) or hi < lo:
+            self.state = state
+            omega0[self.segments] = self.base * self.scale[state]
         if any(a <= t <= b for a, b in self.windows):
-            self._steady = (np.inf, -np.inf)
+            self._steady = (t, t)  # a kink is running: recheck at the next call
         else:
             before = [b for _, b in self.windows if b < t]
             after = [a for a, _ in self.windows if a > t]
