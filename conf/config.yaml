@@ -2,11 +2,16 @@
 # each has its unit and paper default (Table II).  Override on the command line:
 #   flagsim scene=single t_end=0.01 motor.rate=-100
 #   flagsim scene=ring scene.n=3 polymorph=cycle polymorph.flagella=[0]
+#   flagsim experiment=fig5 resolution=quick
+#   flagsim -m experiment=fig10 resolution=quick            # the figure's sweep
 defaults:
   - flagsim_schema
+  - _self_
   - scene: single
   - polymorph: none
-  - _self_
+  - optional experiment: null
+  - resolution: paper
+  - override hydra/launcher: parallel
 
 t_end: 0.01  # s
 
@@ -15,3 +20,6 @@ hydra:
     handlers:
       console:
         stream: ext://sys.stderr  # logs and errors on stderr; stdout says where results are
+  sweep:
+    dir: multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}
+    subdir: ${hydra.job.num}

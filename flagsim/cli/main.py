@@ -13,8 +13,10 @@ import sys
 from pathlib import Path
 
 import hydra
+import numba
 from hydra.core.hydra_config import HydraConfig
-from omegaconf import DictConfig
+from hydra.types import RunMode
+from omegaconf import DictConfig, open_dict
 
 from flagsim.config.build import ConfigError
 from flagsim.config.schema import register
@@ -28,7 +30,13 @@ CONF = str(Path(__file__).resolve().parents[2] / "conf")  # the repository's con
 
 @hydra.main(version_base="1.3", config_path=CONF, config_name="config")
 def _app(cfg: DictConfig) -> None:
-    out = Path(HydraConfig.get().runtime.output_dir) / cfg.output.file
+    hc = HydraConfig.get()
+    out = Path(hc.runtime.output_dir) / cfg.output.file
+    if hc.mode == RunMode.MULTIRUN:
+        # Sweeps run one job per core: no progress bars, one Numba thread per job.
+        with open_dict(cfg):
+            cfg.output.progress = False if cfg.output.progress is None else cfg.output.progress
+        numba.set_num_threads(1)
     try:
         ds = simulate(cfg, output=out)
     except ConfigError as e:

@@ -1,0 +1,13 @@
+# @package _global_
+# Fig. 10: two parallel flagella; bundle onset (first meeting) and completion (tips within
+# the bundle distance) over hook length x hook bending modulus (a/10 ... a/80).
+defaults:
+  - override /scene: parallel
+t_end: 1.0
+output:
+  every: 5.0e-3
+hydra:
+  sweeper:
+    params:
+      flagellum.hook.length: 0.06,0.12,0.18
+      flagellum.hook.bend_ratio: 0.1,0.05,0.025,0.0125

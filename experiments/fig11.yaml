@@ -1,0 +1,13 @@
+# @package _global_
+# Fig. 11: two flagella whose motor axes make 2 phi; steady tip distance over phi x hook
+# bending modulus (hook 60 nm).
+defaults:
+  - override /scene: angled
+t_end: 1.0
+output:
+  every: 5.0e-3
+hydra:
+  sweeper:
+    params:
+      scene.half_angle: 5,10,15,20,25,30
+      flagellum.hook.bend_ratio: 0.1,0.05,0.025,0.0125

@@ -1,0 +1,1 @@
+"""Top layer: tables from many results, figures, movies."""

@@ -1,0 +1,69 @@
+"""Scalar summaries of one result (a dataset written by flagsim), for sweep tables.
+
+Thresholds (um) are parameters; the defaults are documented in docs/analysis.md:
+``meet`` = 0.2 um — two flagella *meet* when some points of theirs come this close (the
+bundle's onset, Fig. 10); ``bundle`` = 0.5 um — a bundle is *complete* when every pair of
+free ends is this close (about a helix diameter plus D_m).
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import xarray as xr
+
+MEET_UM = 0.2
+BUNDLE_UM = 0.5
+
+
+def tip_distances(ds: xr.Dataset) -> np.ndarray:
+    """(time, pair) distances between the free ends of every pair of flagella (um)."""
+    tip = ds.tip.values
+    pairs = list(itertools.combinations(range(tip.shape[1]), 2))
+    if not pairs:
+        return np.zeros((tip.shape[0], 0))
+    return np.stack([np.linalg.norm(tip[:, a] - tip[:, b], axis=-1) for a, b in pairs], axis=1)
+
+
+def closest_approach(ds: xr.Dataset) -> np.ndarray:
+    """(time,) smallest distance between points of different flagella (um); inf for one."""
+    X = ds.X.values
+    nf = X.shape[1]
+    out = np.full(X.shape[0], np.inf)
+    for a, b in itertools.combinations(range(nf), 2):
+        d = np.linalg.norm(X[:, a, :, None] - X[:, b, None, :], axis=-1)
+        out = np.minimum(out, np.nanmin(d, axis=(1, 2)))
+    return out
+
+
+def first_time(t: np.ndarray, flag: np.ndarray) -> float:
+    """First time ``flag`` holds, NaN if never."""
+    hits = np.flatnonzero(flag)
+    return float(t[hits[0]]) if hits.size else float("nan")
+
+
+def summary(ds: xr.Dataset, meet: float = MEET_UM, bundle: float = BUNDLE_UM) -> dict:
+    """Metrics of one run: steady flux and energies, bundle onset and completion, tips."""
+    t = ds.time.values
+    late = t >= 0.5 * t[-1]  # "steady": the second half of the run
+    tail = t >= 0.8 * t[-1]
+    tips = tip_distances(ds)
+    row = {
+        "t_end_s": float(t[-1]),
+        "complete": int(ds.attrs.get("complete", 1)),
+        "mean_flux_um3_s": float(ds.flux.values[late].mean()),
+        "mean_bend_energy": float(ds.energy.sel(kind="bend").values[late].mean()),
+        "mean_twist_energy": float(ds.energy.sel(kind="twist").values[late].mean()),
+    }
+    if tips.shape[1]:
+        onset = first_time(t, closest_approach(ds) <= meet)
+        done = first_time(t, np.all(tips <= bundle, axis=1))
+        row.update(
+            bundle_onset_s=onset,
+            bundle_complete_s=done,
+            bundle_duration_s=done - onset,
+            final_tip_distance_um=float(tips[-1].mean()),
+            steady_tip_distance_um=float(tips[tail].mean()),
+        )
+    return row

@@ -1,0 +1,77 @@
+"""Sweeps as a lab runs them: joblib locally, submitit's local executor, then the table."""
+
+import subprocess
+import sys
+
+import pandas as pd
+import pytest
+import xarray as xr
+
+from flagsim.cli.collect import main as collect
+
+
+def sweep(tmp_path, *args):
+    cmd = [
+        sys.executable,
+        "-m",
+        "flagsim.cli.main",
+        "-m",
+        "experiment=fig10",
+        "resolution=quick",
+        "t_end=0.002",
+        "output.every=1e-3",
+        f"hydra.sweep.dir={tmp_path}",
+        *args,
+    ]
+    p = subprocess.run(cmd, capture_output=True, text=True, cwd=tmp_path, timeout=600)
+    assert p.returncode == 0, p.stderr[-3000:]
+    return p
+
+
+def test_fig10_sweep_through_joblib_becomes_the_bundling_table(tmp_path):
+    p = sweep(tmp_path)
+    assert "Joblib" in p.stdout + p.stderr
+    results = sorted(tmp_path.glob("*/result.h5"))
+    assert len(results) == 12  # 3 hook lengths x 4 hook moduli
+    with xr.open_dataset(results[0], engine="h5netcdf") as ds:
+        assert ds.sizes["flagellum"] == 2 and ds.attrs["complete"] == 1
+    collect([str(tmp_path)])
+    table = pd.read_csv(tmp_path / "summary.csv")
+    assert len(table) == 12
+    grid = table[["flagellum.hook.length", "flagellum.hook.bend_ratio"]]
+    assert sorted(set(grid["flagellum.hook.length"])) == [0.06, 0.12, 0.18]
+    assert sorted(set(grid["flagellum.hook.bend_ratio"])) == [0.0125, 0.025, 0.05, 0.1]
+    for column in (
+        "bundle_onset_s",
+        "bundle_duration_s",
+        "final_tip_distance_um",
+        "mean_flux_um3_s",
+    ):
+        assert column in table
+    # parallel motors 1.2 um apart: the tips start about that far apart
+    assert table.final_tip_distance_um.between(1.0, 1.4).all()
+
+
+def test_sweep_through_submitit_local_executor(tmp_path):
+    p = sweep(
+        tmp_path,
+        "hydra/launcher=local",
+        "flagellum.hook.length=0.06",
+        "flagellum.hook.bend_ratio=0.1,0.05",
+    )
+    assert "Submitit 'local'" in p.stdout + p.stderr
+    assert len(list(tmp_path.glob("*/result.h5"))) == 2
+
+
+@pytest.mark.parametrize(
+    "name", ["fig4a", "fig4b", "fig5", "fig7", "fig8", "fig10", "fig11", "fig12", "fig13"]
+)
+def test_every_experiment_composes(name, tmp_path):
+    p = subprocess.run(
+        [sys.executable, "-m", "flagsim.cli.main", f"experiment={name}", "--cfg", "job"],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+    )
+    assert p.returncode == 0, p.stderr
+    assert "t_end" in p.stdout
