@@ -19,6 +19,12 @@ from flagsim.simulation.diagnostics import FrameSpec
 TIME_ATTRS = {"units": "s", "long_name": "simulated time"}
 
 
+def _open(path: Path, mode: str):
+    # No HDF5 file locking: someone reading the result while the run goes must not make
+    # the next batch's append fail (the writer is the only writer).
+    return h5netcdf.File(path, mode, locking=False)
+
+
 class MemoryWriter:
     """Keep every ``every``-th frame in memory; :meth:`dataset` assembles them."""
 
@@ -77,11 +83,11 @@ class NetCDFWriter:
         self._pending: list[tuple[float, dict[str, np.ndarray]]] = []
         if resume_from is None:
             self.path.parent.mkdir(parents=True, exist_ok=True)
-            with h5netcdf.File(self.path, "w") as f:
+            with _open(self.path, "w") as f:
                 self._create(f, attrs)
             self._n = 0
         else:
-            with h5netcdf.File(self.path, "a") as f:
+            with _open(self.path, "a") as f:
                 time = f.variables["time"][:]
                 self._n = int(np.searchsorted(time, resume_from - 1e-12))
                 f.resize_dimension("time", self._n)
@@ -112,7 +118,7 @@ class NetCDFWriter:
 
     def flush(self, sim, status: dict | None = None) -> None:
         """Write the pending frames (and ``status`` attributes), then the checkpoint."""
-        with h5netcdf.File(self.path, "a") as f:
+        with _open(self.path, "a") as f:
             if self._pending:
                 n0, self._n = self._n, self._n + len(self._pending)
                 f.resize_dimension("time", self._n)
