@@ -2,6 +2,7 @@
 
 import subprocess
 import sys
+from pathlib import Path
 
 import pandas as pd
 import pytest
@@ -48,6 +49,14 @@ def test_fig10_sweep_through_joblib_becomes_the_bundling_table(tmp_path):
         "mean_flux_um3_s",
     ):
         assert column in table
+    png = tmp_path / "fig10.png"
+    figures = Path(__file__).resolve().parents[1] / "experiments" / "figures.py"
+    subprocess.run(
+        [sys.executable, str(figures), "fig10", str(tmp_path / "summary.csv"), "-o", str(png)],
+        check=True,
+        capture_output=True,
+    )
+    assert png.stat().st_size > 10_000
     # parallel motors 1.2 um apart: the tips start about that far apart
     assert table.final_tip_distance_um.between(1.0, 1.4).all()
 

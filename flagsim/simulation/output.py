@@ -106,7 +106,7 @@ class NetCDFWriter:
         for name, (dims, dtype, vattrs) in spec.variables().items():
             shape = tuple(spec.sizes()[d] for d in dims)
             fill = np.nan if dtype == "f8" else -1
-            chunks = (max(1, 2**16 // max(1, int(np.prod(shape)))), *shape)
+            chunks = (max(1, 8192 // max(1, int(np.prod(shape)))), *shape)  # 64 kB
             var = f.create_variable(name, ("time", *dims), dtype, chunks=chunks, fillvalue=fill)
             var.attrs.update(vattrs)
         f.attrs.update(_netcdf_attrs({**spec.attrs(), **attrs}))

@@ -1,0 +1,163 @@
+"""Redraw the paper's figures from flagsim results (PNG).
+
+    python experiments/figures.py fig5  outputs/.../result.h5          -o fig5.png
+    python experiments/figures.py fig4a multirun/.../summary.csv       -o fig4a.png
+    python experiments/figures.py fig10 multirun/.../summary.csv
+    python experiments/figures.py fig14 RESULT_FIG12.h5 RESULT_FIG13.h5
+
+Sweep figures (4a, 4b, 7, 10, 11) read the table of ``flagsim-collect``; time-series figures
+(5, 6, 8/9, 14) read result files.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+import xarray as xr
+
+
+def _open(path):
+    return xr.open_dataset(path, engine="h5netcdf")
+
+
+def fig4a(table: pd.DataFrame, ax):
+    for L, rows in table.groupby("flagellum.filament.length"):
+        rows = rows.sort_values("discretization.eps_over_ds")
+        ax.plot(rows["discretization.eps_over_ds"], rows.mean_flux_um3_s, "o-", label=f"L = {L} um")
+    ax.set(xlabel="blob size eps / ds", ylabel="flux (um^3/s)", title="Fig. 4a")
+    ax.legend()
+
+
+def _pitch_radius_map(table, column, ax, title, label):
+    piv = table.pivot_table(
+        index="polymorph.forms.swept.radius", columns="polymorph.forms.swept.pitch", values=column
+    )
+    cs = ax.contourf(piv.columns, piv.index, piv.values, levels=12)
+    plt.colorbar(cs, ax=ax, label=label)
+    ax.set(xlabel="helical pitch (um)", ylabel="helical radius (um)", title=title)
+
+
+def fig4b(table, ax):
+    _pitch_radius_map(table, "mean_flux_um3_s", ax, "Fig. 4b", "flux (um^3/s)")
+
+
+def fig7(table, ax):
+    _pitch_radius_map(table, "mean_bend_energy", ax, "Fig. 7a (bend)", "bend energy")
+
+
+def fig10(table, ax):
+    table = table.sort_values(["flagellum.hook.length", "flagellum.hook.bend_ratio"])
+    labels = []
+    for i, (_, r) in enumerate(table.iterrows()):
+        ax.plot([r.bundle_onset_s, r.bundle_complete_s], [i, i], lw=6)
+        labels.append(
+            f"{1e3 * r['flagellum.hook.length']:.0f} nm, a/{1 / r['flagellum.hook.bend_ratio']:.0f}"
+        )
+    ax.set_yticks(range(len(labels)), labels)
+    ax.set(xlabel="time (s)", title="Fig. 10: bundle onset to completion")
+
+
+def fig11(table, ax):
+    for ratio, rows in table.groupby("flagellum.hook.bend_ratio"):
+        rows = rows.sort_values("scene.half_angle")
+        ax.plot(
+            2 * rows["scene.half_angle"],
+            rows.steady_tip_distance_um,
+            "o-",
+            label=f"hook a/{1 / ratio:.0f}",
+        )
+    ax.set(xlabel="2 phi (degrees)", ylabel="steady tip distance (um)", title="Fig. 11b")
+    ax.legend()
+
+
+def fig5(ds, axes):
+    ax = axes
+    tor = ds.torsion.isel(flagellum=0)
+    pc = ax.pcolormesh(ds.time, ds.s_segment, tor.T, cmap="coolwarm", vmin=-5, vmax=5)
+    plt.colorbar(pc, ax=ax, label="torsion dD1/ds . D2 (1/um)")
+    ax.set(xlabel="time (s)", ylabel="s (um)", title="Fig. 5f")
+
+
+def fig6(ds, ax):
+    ax.plot(ds.time, ds.flux, label="flux (um^3/s)")
+    ax2 = ax.twinx()
+    for kind in ds.kind.values:
+        ax2.plot(ds.time, ds.energy.sel(kind=kind), "--", label=str(kind))
+    ax.set(xlabel="time (s)", ylabel="flux (um^3/s)", title="Fig. 6")
+    ax2.set_ylabel("energy (g um^2/s^2)")
+    ax2.legend(loc="upper right")
+
+
+def fig9(datasets, ax):
+    for ds in datasets:
+        ax.plot(ds.time, ds.flux, label=f"{ds.sizes['flagellum']} flagella")
+    ax.set(xlabel="time (s)", ylabel="flux (um^3/s)", title="Fig. 9a")
+    ax.legend()
+
+
+def fig14(datasets, axes):
+    for ax, ds in zip(np.atleast_1d(axes), datasets, strict=False):
+        tip = ds.tip.values
+        centre = tip.shape[1] - 1  # the central flagellum is the last
+        for f in range(centre):
+            ax.plot(
+                ds.time,
+                np.linalg.norm(tip[:, f] - tip[:, centre], axis=-1),
+                label=f"tip {f + 1} to tip {centre + 1}",
+            )
+        ax.set(xlabel="time (s)", ylabel="distance (um)", title="Fig. 14")
+        ax.legend()
+
+
+def snapshots(ds, fig, times):
+    for i, t in enumerate(times):
+        ax = fig.add_subplot(1, len(times), i + 1, projection="3d")
+        X = ds.X.sel(time=t, method="nearest").values
+        for f in range(X.shape[0]):
+            ax.plot(*X[f].T)
+        ax.set_title(f"t = {float(ds.time.sel(time=t, method='nearest')):.3g} s")
+        ax.set_box_aspect((1, 1, 2))
+
+
+TABLES = {"fig4a": fig4a, "fig4b": fig4b, "fig7": fig7, "fig10": fig10, "fig11": fig11}
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    p.add_argument("figure", choices=[*TABLES, "fig5", "fig6", "fig8", "fig9", "fig14"])
+    p.add_argument("inputs", nargs="+", type=Path)
+    p.add_argument("-o", "--output", type=Path)
+    a = p.parse_args(argv)
+    out = a.output or Path(f"{a.figure}.png")
+    if a.figure in TABLES:
+        fig, ax = plt.subplots(figsize=(6, 4.5))
+        TABLES[a.figure](pd.read_csv(a.inputs[0]), ax)
+    elif a.figure in ("fig5", "fig6"):
+        fig, ax = plt.subplots(figsize=(7, 4.5))
+        (fig5 if a.figure == "fig5" else fig6)(_open(a.inputs[0]), ax)
+    elif a.figure == "fig8":
+        fig = plt.figure(figsize=(12, 4))
+        ds = _open(a.inputs[0])
+        snapshots(ds, fig, np.linspace(0, float(ds.time[-1]), 4))
+    elif a.figure == "fig9":
+        fig, ax = plt.subplots(figsize=(6, 4.5))
+        fig9([_open(i) for i in a.inputs], ax)
+    else:
+        fig, axes = plt.subplots(1, len(a.inputs), figsize=(6 * len(a.inputs), 4.5))
+        fig14([_open(i) for i in a.inputs], axes)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    print(f"wrote {out}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,79 @@
+"""Post-processing: metrics against hand-made series, figures and movies from real runs."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+
+import flagsim
+from flagsim.analysis.metrics import summary
+from flagsim.cli.movie import write_movie
+
+FIGURES = Path(__file__).resolve().parents[1] / "experiments" / "figures.py"
+
+
+def two_tips(times, gap):
+    """A fake two-flagellum result whose tips (and only points) are ``gap(t)`` apart."""
+    t = np.asarray(times)
+    tip = np.zeros((t.size, 2, 3))
+    tip[:, 1, 0] = gap(t)
+    X = tip[:, :, None, :]
+    return xr.Dataset(
+        {
+            "tip": (("time", "flagellum", "xyz"), tip),
+            "X": (("time", "flagellum", "point", "xyz"), X),
+            "flux": (("time",), np.where(t >= 0.5, 2.0, -7.0)),
+            "energy": (("time", "kind"), np.ones((t.size, 4))),
+        },
+        coords={"time": t, "kind": ["bend", "twist", "shear", "stretch"]},
+    )
+
+
+def test_bundle_onset_and_completion_from_the_tip_distances():
+    ds = two_tips(np.linspace(0, 1, 101), lambda t: 1.0 - t)  # closing at 1 um/s
+    row = summary(ds, meet=0.7, bundle=0.4)
+    assert row["bundle_onset_s"] == pytest.approx(0.3)
+    assert row["bundle_complete_s"] == pytest.approx(0.6)
+    assert row["bundle_duration_s"] == pytest.approx(0.3)
+    assert row["mean_flux_um3_s"] == pytest.approx(2.0)  # the second half only
+    assert row["steady_tip_distance_um"] == pytest.approx(0.1, abs=1e-9)
+    never = summary(two_tips(np.linspace(0, 1, 11), lambda t: 2 + 0 * t))
+    assert np.isnan(never["bundle_onset_s"]) and np.isnan(never["bundle_complete_s"])
+
+
+@pytest.fixture(scope="module")
+def cycle_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("cycle") / "result.h5"
+    flagsim.simulate(
+        {
+            "t_end": 0.004,
+            "discretization": {"ds": 0.1},
+            "solver": {"dt": 1e-6},
+            "flagellum": {"filament": {"length": 2.94}},
+            "tracers": {"count": 5},
+            "polymorph": {"start": 0.001, "interval": 0.001},
+            "output": {"every": 2e-4},
+        },
+        output=out,
+    )
+    return out
+
+
+@pytest.mark.parametrize("figure", ["fig5", "fig6", "fig8", "fig9"])
+def test_time_series_figures_are_drawn(cycle_run, tmp_path, figure):
+    png = tmp_path / f"{figure}.png"
+    subprocess.run(
+        [sys.executable, str(FIGURES), figure, str(cycle_run), "-o", str(png)],
+        check=True,
+        capture_output=True,
+    )
+    assert png.stat().st_size > 10_000
+
+
+def test_movie_of_a_run(cycle_run, tmp_path):
+    mp4 = write_movie(cycle_run, tmp_path / "run.mp4", fps=10)
+    head = mp4.read_bytes()[:12]
+    assert head[4:8] == b"ftyp" and mp4.stat().st_size > 5_000
