@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -12,12 +13,30 @@ import flagsim
 from flagsim.config.build import ConfigError, build_scene_from, flux_disk, to_config
 from flagsim.config.schema import Config
 from flagsim.dynamics.rhs import Model, State
+from flagsim.dynamics.stability import euler_limit
 from flagsim.dynamics.steppers import STEPPERS
 from flagsim.simulation.diagnostics import FrameSpec
 from flagsim.simulation.guard import BlowupGuard
 from flagsim.simulation.loop import Simulation, steps_between
 from flagsim.simulation.output import MemoryWriter, NetCDFWriter, load_checkpoint
 from flagsim.simulation.progress import Progress, interactive
+
+
+def check_time_step(dt: float, scene, allow_unstable: bool = False) -> None:
+    """Refuse (or, if allowed, warn about) a time step past the estimated Euler limit."""
+    limit, mode = euler_limit(scene)
+    if dt <= limit:
+        return
+    message = (
+        f"solver.dt = {dt:.3g} s is past the estimated stability limit {limit:.3g} s of forward "
+        f"Euler for this scene (set by the {mode} modes; eps = {scene.eps:.3g} um).  Use "
+        f"solver.dt <= {limit:.2g}, or a larger blob (the limit grows as eps^2 to eps^4: "
+        f"discretization.eps_over_ds, or a coarser discretization.ds), or solver.allow_unstable="
+        f"true to run anyway."
+    )
+    if not allow_unstable:
+        raise ConfigError(message)
+    warnings.warn(message, stacklevel=3)
 
 
 def checkpoint_path(output: str | Path) -> Path:
@@ -39,8 +58,9 @@ def simulate(
     """
     config = to_config(cfg)
     scene = build_scene_from(config)
-    model = Model(scene)
     dt = config.solver.dt
+    check_time_step(dt, scene, config.solver.allow_unstable)
+    model = Model(scene)
     n_steps = round(config.t_end / dt)
     every = steps_between(config.output.every, dt)
     spec = FrameSpec(scene, flux_disk(config, scene))

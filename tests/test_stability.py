@@ -1,0 +1,60 @@
+"""The solver knows its time-step limit, refuses to pass it, and stops clearly if it blows up."""
+
+import pytest
+import xarray as xr
+
+import flagsim
+from flagsim.config.build import ConfigError, build_scene_from, to_config
+from flagsim.dynamics.stability import euler_limit
+from flagsim.simulation.guard import BlowupError
+
+SHORT = {"discretization": {"ds": 0.1}, "flagellum": {"filament": {"length": 2.94}}}
+
+
+def limit_of(cfg):
+    return euler_limit(build_scene_from(to_config(cfg)))[0]
+
+
+def test_ten_times_the_limit_is_refused_naming_the_limit():
+    limit = limit_of(SHORT)
+    with pytest.raises(ConfigError, match=f"stability limit {limit:.3g} s") as e:
+        flagsim.simulate({**SHORT, "solver": {"dt": 10 * limit}})
+    assert "solver.dt <=" in str(e.value) and "allow_unstable" in str(e.value)
+
+
+def test_limit_follows_the_physics():
+    base = limit_of(SHORT)
+    # stretch-limited here: dt_max ~ eps^2 / b
+    assert limit_of({**SHORT, "discretization": {"ds": 0.1, "eps": 0.7}}) == pytest.approx(4 * base)
+    stiff = {**SHORT, "flagellum": {"filament": {"length": 2.94, "stretch": 8.0}}}
+    assert limit_of(stiff) == pytest.approx(base / 10)
+    # the paper's resolution: its 1.25e-7 s step sits just below the limit
+    paper = limit_of({"discretization": {"ds": 0.03}})
+    assert 1.25e-7 < paper < 2e-7
+
+
+def test_below_the_limit_runs_past_it_blows_up_and_stops_clearly(tmp_path):
+    limit = limit_of(SHORT)
+    ok = flagsim.simulate(
+        {
+            **SHORT,
+            "t_end": 2000 * 0.8 * limit,
+            "solver": {"dt": 0.8 * limit},
+            "output": {"every": 500 * limit},
+        }
+    )
+    assert ok.attrs["complete"] == 1
+    out = tmp_path / "r.h5"
+    cfg = {
+        **SHORT,
+        "t_end": 4000 * 2 * limit,
+        "output": {"every": 200 * limit},
+        "solver": {"dt": 2 * limit, "allow_unstable": True},
+    }
+    with pytest.warns(UserWarning, match="stability limit"), pytest.raises(BlowupError) as e:
+        flagsim.simulate(cfg, output=out)
+    message = str(e.value)
+    assert "blew up at t =" in message and "flagellum 0, node" in message
+    assert "reduce solver.dt" in message
+    with xr.open_dataset(out, engine="h5netcdf") as ds:  # the frames up to there are kept
+        assert ds.sizes["time"] >= 1 and ds.attrs["complete"] == 0
