@@ -63,7 +63,7 @@ def simulate(
     model = Model(scene)
     n_steps = round(config.t_end / dt)
     every = steps_between(config.output.every, dt)
-    spec = FrameSpec(scene, flux_disk(config, scene))
+    spec = FrameSpec(scene, flux_disk(config, scene), triads=config.output.triads)
     attrs = run_attrs(config, scene, dt)
     state, step0 = model.initial_state(), 0
     if output is None:

@@ -69,7 +69,7 @@ def test_result_file_is_self_describing(tmp_path):
         "flagellum": {"filament": {"length": 2.94}},
         "polymorph": {"start": 0.0},
         "tracers": {"count": 3},
-        "output": {"every": 1e-4},
+        "output": {"every": 1e-4, "triads": True},
     }
     flagsim.simulate(cfg, output=out)
     with xr.open_dataset(out, engine="h5netcdf") as ds:
@@ -79,6 +79,10 @@ def test_result_file_is_self_describing(tmp_path):
                 assert "units" in ds[name].attrs, name
             assert "long_name" in ds[name].attrs, name
         assert ds.time.attrs["units"] == "s" and ds.sizes["time"] == 11
+        D = ds.D.values[-1, 0]  # recorded triads stay orthonormal
+        np.testing.assert_allclose(
+            np.einsum("kij,klj->kil", D, D), np.broadcast_to(np.eye(3), D.shape), atol=1e-12
+        )
         assert ds.attrs["flagsim_version"] == flagsim.__version__
         assert "git_revision" in ds.attrs and "kink_speed: 90.0" in ds.attrs["config"]
     with pytest.raises(ConfigError, match="exists"):
@@ -86,3 +90,5 @@ def test_result_file_is_self_describing(tmp_path):
     with pytest.raises(ConfigError, match="different configuration"):
         flagsim.simulate({**cfg, "resume": True, "motor": {"rate": 50.0}}, output=out)
     flagsim.simulate({**cfg, "output": {"every": 1e-4, "overwrite": True}}, output=out)
+    with xr.open_dataset(out, engine="h5netcdf") as ds:
+        assert "D" not in ds  # triads are optional

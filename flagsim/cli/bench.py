@@ -3,6 +3,7 @@
     flagsim-bench kernel            # pairs/s of the regularized Stokes kernel (u and w)
     flagsim-bench kernel --numpy    # ... and of a plain vectorized-numpy version, side by side
     flagsim-bench step              # cost of one time step, and what each feature adds
+    flagsim-bench stability         # measured largest stable Euler step vs the estimate
 
 Prints a Markdown table of medians over repeats; docs/performance.md quotes it.
 """
@@ -186,6 +187,53 @@ def bench_step(ds: float = 0.03, repeats: int = 7) -> list[dict]:
     return rows
 
 
+def _euler_holds(cfg: dict, dt: float, steps: int) -> bool:
+    """Does forward Euler at ``dt`` keep a spinning-up 3 um flagellum bounded for ``steps``?"""
+    from flagsim.config.build import build_scene_from, to_config
+    from flagsim.dynamics.rhs import Model
+    from flagsim.dynamics.steppers import euler
+
+    model = Model(build_scene_from(to_config(cfg)))
+    state = model.initial_state()
+    for i in range(steps):
+        state = euler(model, state, i * dt, dt)
+        if i % 50 == 0 and not (np.isfinite(state.X).all() and np.abs(model.sigma).max() < 0.5):
+            return False
+    return bool(np.isfinite(state.X).all() and np.abs(model.sigma).max() < 0.5)
+
+
+def bench_stability(
+    points=((0.1, 0.35), (0.1, 0.175), (0.1, 0.7), (0.06, 0.21), (0.05, 0.35), (0.03, 0.105)),
+    steps: int = 2000,
+) -> list[dict]:
+    """Bisect (7 halvings of a log bracket) the largest stable Euler step per (ds, eps)."""
+    from flagsim.config.build import build_scene_from, to_config
+    from flagsim.dynamics.stability import euler_limit
+
+    rows = []
+    for ds, eps in points:
+        cfg = {
+            "discretization": {"ds": ds, "eps": eps},
+            "flagellum": {"filament": {"length": 2.94}},
+        }
+        lo, hi = 2e-8, 5e-5
+        for _ in range(7):
+            mid = (lo * hi) ** 0.5
+            lo, hi = (mid, hi) if _euler_holds(cfg, mid, steps) else (lo, mid)
+        estimate, mode = euler_limit(build_scene_from(to_config(cfg)))
+        rows.append(
+            {
+                "ds_um": ds,
+                "eps_um": eps,
+                "measured_dt_max_s": lo,
+                "estimate_s": estimate,
+                "estimate_over_measured": estimate / lo,
+                "mode": mode,
+            }
+        )
+    return rows
+
+
 def _table(rows: list[dict]) -> str:
     cols = list(dict.fromkeys(k for r in rows for k in r))
     head = "| " + " | ".join(cols) + " |\n|" + "---|" * len(cols) + "\n"
@@ -214,6 +262,8 @@ def main(argv: list[str] | None = None) -> None:
     st = sub.add_parser("step", help="cost of one time step and of each modelled feature")
     st.add_argument("--ds", type=float, default=0.03, help="point spacing, um")
     st.add_argument("--repeats", type=int, default=7)
+    sb = sub.add_parser("stability", help="measured largest stable Euler step vs the estimate")
+    sb.add_argument("--steps", type=int, default=2000)
     sub.add_parser("peak", help="scalar FMA throughput (to infer the clock and FLOP peak)")
     args = p.parse_args(argv)
 
@@ -225,6 +275,8 @@ def main(argv: list[str] | None = None) -> None:
         print(_table(bench_kernel(tuple(args.sizes), args.repeats, args.numpy)))
     elif args.what == "step":
         print(_table(bench_step(args.ds, args.repeats)))
+    elif args.what == "stability":
+        print(_table(bench_stability(steps=args.steps)))
     elif args.what == "peak":
         print(_table(bench_peak()))
 

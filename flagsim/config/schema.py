@@ -161,6 +161,7 @@ class OutputConfig:
     file: str = "result.h5"  # written into the job's output directory
     flush_every: int = 10  # frames between flushes to disk (a killed run keeps what is flushed)
     overwrite: bool = False  # replace an existing result instead of refusing
+    triads: bool = False  # also record the triads D(time, flagellum, point, director, xyz)
     flux: FluxConfig = field(default_factory=FluxConfig)
     progress: bool | None = None  # progress bar; None: only on an interactive terminal
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from flagsim.hydro import Disk, disk_quadrature, rs_velocity
+from flagsim.hydro import Disk, disk_flux, disk_quadrature
 from flagsim.model.scene import Scene
 
 ENERGY_KINDS = ("bend", "twist", "shear", "stretch")
@@ -19,11 +19,11 @@ ENERGY_KINDS = ("bend", "twist", "shear", "stretch")
 class FrameSpec:
     """Dataset layout of a scene and the frame computation."""
 
-    def __init__(self, scene: Scene, disk: Disk):
+    def __init__(self, scene: Scene, disk: Disk, triads: bool = False):
         self.scene = scene
         self.disk = disk
+        self.triads = triads
         self._quad = disk_quadrature(disk)
-        self._normal = np.asarray(disk.normal, float)
         sizes = np.diff(scene.offsets)
         self.n_points = int(sizes.max())
         self._nodes = _padding(scene.offsets, self.n_points)
@@ -86,6 +86,12 @@ class FrameSpec:
                 },
             ),
         }
+        if self.triads:
+            v["D"] = (
+                ("flagellum", "point", "director", "xyz"),
+                "f8",
+                {"long_name": "material triad: D[..., i, :] is the director D^(i+1)"},
+            )
         if self.has_polymorph:
             v["polymorph"] = (
                 ("flagellum", "segment"),
@@ -107,6 +113,7 @@ class FrameSpec:
             "point": self.n_points,
             "segment": self.n_points - 1,
             "xyz": 3,
+            "director": 3,
             "kind": len(ENERGY_KINDS),
             "tracer": self.n_tracers,
         }
@@ -116,8 +123,9 @@ class FrameSpec:
         model, state = sim.model, sim.state
         sc = self.scene
         e = model.energy(state, sim.t)  # leaves this state's loads and strains in the model
-        pts, w = self._quad
-        u = rs_velocity(pts, state.X, model.g, model.m, sc.eps, sc.fluid.viscosity)
+        flux = disk_flux(
+            self.disk, state.X, model.g, model.m, sc.eps, sc.fluid.viscosity, quadrature=self._quad
+        )
         out = {
             "X": _pad(state.X, self._nodes),
             "tip": state.X[self._tips],
@@ -126,8 +134,10 @@ class FrameSpec:
                 [fl.motor.rate_at(sim.t) if fl.motor else 0.0 for fl in sc.flagella]
             ),
             "energy": e.sum(axis=0),
-            "flux": np.array(float(w @ (u @ self._normal))),
+            "flux": np.array(flux),
         }
+        if self.triads:
+            out["D"] = _pad(state.D, self._nodes)
         if self.has_polymorph:
             out["polymorph"] = _pad(model.polymorph_state(), self._segs, fill=-1)
         if self.n_tracers:
