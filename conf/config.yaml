@@ -8,7 +8,12 @@ defaults:
   - flagsim_schema
   - _self_
   - scene: single
+  - flagellum: normal
+  - motor: ccw
   - polymorph: none
+  - fluid: water
+  - solver: euler
+  - output: default
   - optional experiment: null
   - resolution: paper
   - override hydra/launcher: parallel

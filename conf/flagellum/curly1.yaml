@@ -1,0 +1,5 @@
+# A monostate curly1 filament (Table I), otherwise Table II.
+defaults:
+  - normal
+filament:
+  form: curly1

@@ -1,0 +1,5 @@
+# A monostate semicoiled filament (Table I), otherwise Table II.
+defaults:
+  - normal
+filament:
+  form: semicoiled
