@@ -5,7 +5,9 @@
 For every experiment and resolution preset: compose its config as ``flagsim`` would, build
 the scene of each sweep point, time a few hundred Euler steps (1 Numba thread per job
 when the experiment is a sweep run 2 at a time, as joblib does here; all cores otherwise),
-and multiply by the number of steps.  Output writing adds a few per cent.
+and multiply by the number of steps.  Output writing adds a few per cent.  Two jobs sharing
+this machine each run about 1.5x slower than one alone (measured on the Fig. 10 sweep:
+0.66 ms against 0.45 ms per step), so sweep estimates include that factor.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from flagsim.dynamics.rhs import Model
 from flagsim.dynamics.steppers import euler
 
 CONF = Path(__file__).resolve().parents[1] / "conf"
+SHARING = 1.5  # slowdown of each job when the sweep runs two at a time
 EXPERIMENTS = ["fig4a", "fig4b", "fig5", "fig7", "fig8", "fig10", "fig11", "fig12", "fig13"]
 
 
@@ -62,7 +65,9 @@ def main() -> None:
                 for p in points:
                     cost, n = step_cost(base + p)
                     total += cost * n
-                rows.append((name, res, len(points), total / parallel))
+                rows.append(
+                    (name, res, len(points), total / parallel * (SHARING if parallel > 1 else 1))
+                )
     print("| experiment | resolution | jobs | estimated wall time |")
     print("|---|---|---|---|")
     for name, res, jobs, wall in rows:

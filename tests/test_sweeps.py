@@ -72,6 +72,20 @@ def test_sweep_through_submitit_local_executor(tmp_path):
     assert len(list(tmp_path.glob("*/result.h5"))) == 2
 
 
+def test_a_job_that_blows_up_does_not_stop_the_sweep(tmp_path):
+    sweep(
+        tmp_path,
+        "t_end=0.004",
+        "solver.allow_unstable=true",
+        "solver.dt=1e-6,4e-5",
+        "flagellum.hook.length=0.06",
+        "flagellum.hook.bend_ratio=0.05",
+    )
+    collect([str(tmp_path)])
+    table = pd.read_csv(tmp_path / "summary.csv").sort_values("solver.dt")
+    assert table.complete.tolist() == [1, 0]  # the unstable one stopped, the other finished
+
+
 @pytest.mark.parametrize(
     "name", ["fig4a", "fig4b", "fig5", "fig7", "fig8", "fig10", "fig11", "fig12", "fig13"]
 )

@@ -39,12 +39,13 @@ def _app(cfg: DictConfig) -> None:
         numba.set_num_threads(1)
     try:
         ds = simulate(cfg, output=out)
-    except ConfigError as e:
+    except (ConfigError, BlowupError) as e:
         log.error("%s", e)
-        sys.exit(2)
-    except BlowupError as e:
-        log.error("%s\nPartial result written to %s", e, out)
-        sys.exit(3)
+        if isinstance(e, BlowupError):
+            log.error("Partial result written to %s", out)
+        if hc.mode == RunMode.MULTIRUN:
+            return  # one failed job must not stop the sweep; its result says complete = 0
+        sys.exit(2 if isinstance(e, ConfigError) else 3)
     log.info("%d frames, t = %.4g s; wrote %s", ds.sizes["time"], float(ds.time[-1]), out)
     print(f"flagsim: wrote {out}")
 
