@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import warnings
 from pathlib import Path
 from typing import Any
@@ -27,10 +28,12 @@ def check_time_step(dt: float, scene, allow_unstable: bool = False) -> None:
     limit, mode = euler_limit(scene)
     if dt <= limit:
         return
+    digits = 10 ** math.floor(math.log10(limit) - 1)
+    safe = math.floor(limit / digits) * digits  # two significant digits, rounded down
     message = (
         f"solver.dt = {dt:.3g} s is past the estimated stability limit {limit:.3g} s of forward "
         f"Euler for this scene (set by the {mode} modes; eps = {scene.eps:.3g} um).  Use "
-        f"solver.dt <= {limit:.2g}, or a larger blob (the limit grows as eps^2 to eps^4: "
+        f"solver.dt <= {safe:.2g}, or a larger blob (the limit grows as eps^2 to eps^4: "
         f"discretization.eps_over_ds, or a coarser discretization.ds), or solver.allow_unstable="
         f"true to run anyway."
     )
