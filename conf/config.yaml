@@ -21,6 +21,10 @@ defaults:
 t_end: 0.01  # s
 
 hydra:
+  help:
+    app_name: flagsim
+  job:
+    name: flagsim  # the log is flagsim.log in the job's directory
   job_logging:
     handlers:
       console:
