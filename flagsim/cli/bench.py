@@ -4,6 +4,7 @@
     flagsim-bench kernel --numpy    # ... and of a plain vectorized-numpy version, side by side
     flagsim-bench step              # cost of one time step, and what each feature adds
     flagsim-bench stability         # measured largest stable Euler step vs the estimate
+    flagsim-bench split             # one step split into kernel / rod / contact / output
 
 Prints a Markdown table of medians over repeats; docs/performance.md quotes it.
 """
@@ -187,6 +188,67 @@ def bench_step(ds: float = 0.03, repeats: int = 7) -> list[dict]:
     return rows
 
 
+def _split_row(name: str, cfg: dict, repeats: int) -> dict:
+    from types import SimpleNamespace
+
+    from flagsim.config.build import build_scene_from, flux_disk, to_config
+    from flagsim.dynamics.rhs import Model
+    from flagsim.dynamics.steppers import euler
+    from flagsim.kernels.contact import add_repulsion
+    from flagsim.simulation.diagnostics import FrameSpec
+
+    config = to_config(cfg)
+    sc = build_scene_from(config)
+    model = Model(sc)
+    dt = config.solver.dt
+    state = model.initial_state()
+    for i in range(200):  # let the motors turn the rods a little
+        state = euler(model, state, i * dt, dt)
+    X, D, g, m = state.X, state.D, model.g, model.m
+    x = np.ascontiguousarray(X.T)
+    out = np.empty((6, sc.n_nodes))
+
+    def rod():
+        loads(X, D, sc.seg, sc.ds, sc.a, sc.b, model.omega0, g, m, model.omega, model.sigma)
+
+    def kernel():
+        gt, mt = np.ascontiguousarray(g.T), np.ascontiguousarray(m.T)
+        rs_uw_soa(x, x, gt, mt, sc.eps, sc.fluid.viscosity, out)
+
+    def contact():
+        add_repulsion(X, sc.owner, sc.ds_node, sc.contact.distance, sc.contact.stiffness, g.copy())
+
+    spec = FrameSpec(sc, flux_disk(config, sc))
+    sim = SimpleNamespace(model=model, state=state, t=0.0)
+    every = max(1, round(config.output.every / dt))
+    step = _median_time(lambda: euler(model, state, 0.0, dt), repeats, 0.1)
+    row = {
+        "scene": name,
+        "nodes": sc.n_nodes,
+        "step_us": step * 1e6,
+        "kernel_us": _median_time(kernel, repeats, 0.1) * 1e6,
+        "rod_mechanics_us": _median_time(rod, repeats, 0.1) * 1e6,
+        "contact_us": _median_time(contact, repeats, 0.1) * 1e6 if sc.n_flagella > 1 else 0.0,
+        "output_us": _median_time(lambda: spec.frame(sim), repeats, 0.1) / every * 1e6,
+    }
+    row["wall_s_per_simulated_s"] = (step + row["output_us"] * 1e-6) / dt
+    return row
+
+
+def bench_split(ds: float = 0.03, repeats: int = 5) -> list[dict]:
+    """Microseconds per step in each part, for 1 and 4 flagella (paper parameters).
+
+    Output (one frame per 1e-4 s of simulated time) is amortized over its cadence; the
+    contact search is what a step of an overlapping scene pays (the ring starts apart, so
+    its steps here skip it).
+    """
+    base = {"discretization": {"ds": ds}}
+    return [
+        _split_row("1 flagellum", base, repeats),
+        _split_row("4 flagella, ring", {**base, "scene": {"layout": "ring"}}, repeats),
+    ]
+
+
 def _euler_holds(cfg: dict, dt: float, steps: int) -> bool:
     """Does forward Euler at ``dt`` keep a spinning-up 3 um flagellum bounded for ``steps``?"""
     from flagsim.config.build import build_scene_from, to_config
@@ -264,6 +326,8 @@ def main(argv: list[str] | None = None) -> None:
     st.add_argument("--repeats", type=int, default=7)
     sb = sub.add_parser("stability", help="measured largest stable Euler step vs the estimate")
     sb.add_argument("--steps", type=int, default=2000)
+    sp = sub.add_parser("split", help="one step split into kernel / rod / contact / output")
+    sp.add_argument("--ds", type=float, default=0.03)
     sub.add_parser("peak", help="scalar FMA throughput (to infer the clock and FLOP peak)")
     args = p.parse_args(argv)
 
@@ -277,6 +341,8 @@ def main(argv: list[str] | None = None) -> None:
         print(_table(bench_step(args.ds, args.repeats)))
     elif args.what == "stability":
         print(_table(bench_stability(steps=args.steps)))
+    elif args.what == "split":
+        print(_table(bench_split(args.ds)))
     elif args.what == "peak":
         print(_table(bench_peak()))
 
