@@ -5,6 +5,7 @@
     flagsim-bench step              # cost of one time step, and what each feature adds
     flagsim-bench stability         # measured largest stable Euler step vs the estimate
     flagsim-bench split             # one step split into kernel / rod / contact / output
+    flagsim-bench integrators       # error against cost of Euler and Heun
 
 Prints a Markdown table of medians over repeats; docs/performance.md quotes it.
 """
@@ -12,6 +13,7 @@ Prints a Markdown table of medians over repeats; docs/performance.md quotes it.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import platform
 import statistics
@@ -249,6 +251,47 @@ def bench_split(ds: float = 0.03, repeats: int = 5) -> list[dict]:
     ]
 
 
+def bench_integrators(t_end: float = 2e-4) -> list[dict]:
+    """Position error at t_end of a relaxing, motor-driven 3 um rod (ds = 0.1 um) against the
+    number of right-hand sides, for Euler and Heun; reference: Heun at dt = 2.5e-8 s."""
+    from flagsim.dynamics.rhs import Model
+    from flagsim.dynamics.steppers import STEPPERS
+    from flagsim.model.flagellum import Flagellum
+    from flagsim.model.polymorph import TABLE_I
+    from flagsim.model.scene import build_scene
+
+    form = TABLE_I["normal"]
+    scene = build_scene([Flagellum(filament_length=2.94)], ds=0.1, eps=0.35)
+    n = scene.n_nodes
+    X0 = np.zeros((n, 3))
+    X0[:, 2] = scene.s
+    omega0 = np.zeros_like(scene.omega0)
+    omega0[:] = (0.0, form.kappa0, form.tau0)
+    scene = dataclasses.replace(scene, X0=X0, D0=np.tile(np.eye(3), (n, 1, 1)), omega0=omega0)
+    model = Model(scene)
+
+    def run(name, dt):
+        state = model.initial_state()
+        for i in range(round(t_end / dt)):
+            state = STEPPERS[name](model, state, i * dt, dt)
+        return state.X
+
+    reference = run("heun", 2.5e-8)
+    rows = []
+    for name, rhs_per_step in (("euler", 1), ("heun", 2)):
+        for dt in (4e-6, 2e-6, 1e-6, 5e-7):
+            error = float(np.abs(run(name, dt) - reference).max())
+            rows.append(
+                {
+                    "integrator": name,
+                    "dt_s": dt,
+                    "rhs_evaluations": round(t_end / dt) * rhs_per_step,
+                    "max_position_error_um": error,
+                }
+            )
+    return rows
+
+
 def _euler_holds(cfg: dict, dt: float, steps: int) -> bool:
     """Does forward Euler at ``dt`` keep a spinning-up 3 um flagellum bounded for ``steps``?"""
     from flagsim.config.build import build_scene_from, to_config
@@ -328,6 +371,7 @@ def main(argv: list[str] | None = None) -> None:
     sb.add_argument("--steps", type=int, default=2000)
     sp = sub.add_parser("split", help="one step split into kernel / rod / contact / output")
     sp.add_argument("--ds", type=float, default=0.03)
+    sub.add_parser("integrators", help="error against cost of Euler and Heun")
     sub.add_parser("peak", help="scalar FMA throughput (to infer the clock and FLOP peak)")
     args = p.parse_args(argv)
 
@@ -343,6 +387,8 @@ def main(argv: list[str] | None = None) -> None:
         print(_table(bench_stability(steps=args.steps)))
     elif args.what == "split":
         print(_table(bench_split(args.ds)))
+    elif args.what == "integrators":
+        print(_table(bench_integrators()))
     elif args.what == "peak":
         print(_table(bench_peak()))
 

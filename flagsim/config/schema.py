@@ -139,7 +139,7 @@ class DiscretizationConfig:
 @dataclass
 class SolverConfig:
     dt: float = 1.0e-7  # time step, s (paper: 1.25e-7 at ds = 0.03, at the edge of stability)
-    integrator: str = "euler"  # euler
+    integrator: str = "euler"  # euler (first order, the paper's) | heun (second order, 2x cost)
     max_strain: float = 1.0  # stop the run if a shear/stretch strain passes this (blow-up guard)
     # dt above the estimated stability limit is refused; true runs it anyway, with a warning
     allow_unstable: bool = False

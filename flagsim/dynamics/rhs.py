@@ -145,7 +145,7 @@ class Model:
         if state.P.shape[0]:
             p = np.ascontiguousarray(state.P.T)
             rs_u_soa(p, x, gt, mt, sc.eps, sc.fluid.viscosity, self._u_tracers)
-            U = self._u_tracers.T
+            U = self._u_tracers.T.copy()
         else:
             U = state.P
         return V, W, U
