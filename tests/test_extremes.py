@@ -1,0 +1,65 @@
+"""At the extremes a run either gives sensible output or stops with a clear error."""
+
+import numpy as np
+import pytest
+
+import flagsim
+from flagsim.config.build import ConfigError
+from flagsim.simulation.guard import BlowupError
+
+BASE = {
+    "t_end": 0.01,
+    "discretization": {"ds": 0.1},
+    "solver": {"dt": 1e-6},
+    "output": {"every": 1e-3},
+}
+L3 = {"filament": {"length": 2.94}}
+
+
+def sensible(ds):
+    """Finite, nearly inextensible, and the motor node where the tether holds it."""
+    X = ds.X.values
+    finite = np.isfinite(X[:, :, :, 0])
+    assert np.isfinite(ds.energy.values).all() and np.isfinite(ds.flux.values).all()
+    seg = np.linalg.norm(np.diff(X, axis=2), axis=-1)
+    seg = seg[np.isfinite(seg)]
+    h = float(ds.attrs["ds_um"])
+    assert np.all(np.abs(seg / h - 1) < 0.1)
+    assert finite[:, :, 0].all()
+    np.testing.assert_allclose(X[:, :, 0], X[:1, :, 0].repeat(X.shape[0], 0), atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    "name, cfg",
+    [
+        ("hook a/80", {"flagellum": {**L3, "hook": {"bend_ratio": 1 / 80}}}),
+        ("hook as stiff as the filament", {"flagellum": {**L3, "hook": {"bend_ratio": 1.0}}}),
+        ("long soft hook", {"flagellum": {**L3, "hook": {"length": 0.3, "bend_ratio": 1 / 80}}}),
+        ("300 Hz motor", {"flagellum": L3, "motor": {"rate": 300.0}}),
+        ("0.5 um filament", {"flagellum": {"filament": {"length": 0.5}}}),
+        ("20 um filament", {"flagellum": {"filament": {"length": 20.0}}, "t_end": 0.003}),
+        (
+            "large blob, eps = 8 ds",
+            {"flagellum": L3, "discretization": {"ds": 0.1, "eps_over_ds": 8}},
+        ),
+        (
+            "starting nearly in contact",
+            {"flagellum": L3, "scene": {"layout": "parallel", "separation": 0.45}},
+        ),
+    ],
+)
+def test_extreme_runs_are_sensible(name, cfg):
+    ds = flagsim.simulate({**BASE, **cfg})
+    assert ds.attrs["complete"] == 1, name
+    sensible(ds)
+
+
+def test_small_blob_is_refused_with_the_step_it_needs():
+    with pytest.raises(ConfigError, match=r"stability limit .* solver\.dt <="):
+        flagsim.simulate({**BASE, "flagellum": L3, "discretization": {"ds": 0.1, "eps_over_ds": 1}})
+
+
+def test_forcing_an_unstable_step_stops_with_a_clear_error():
+    cfg = {**BASE, "flagellum": L3, "solver": {"dt": 1e-5, "allow_unstable": True}}
+    with pytest.warns(UserWarning), pytest.raises(BlowupError, match=r"reduce solver\.dt"):
+        flagsim.simulate(cfg)
