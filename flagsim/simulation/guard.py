@@ -30,13 +30,21 @@ class BlowupGuard:
         if bad_x.any():
             node = int(np.flatnonzero(bad_x)[0])
             what = "a non-finite position"
+            advice = (
+                f"The time step dt = {sim.dt:.3g} s is probably past the explicit stability "
+                "limit: reduce solver.dt (for example halve it) or enlarge the blob."
+            )
         else:
             node = int(sc.seg[np.flatnonzero(bad_s)[0]])
             what = f"shear/stretch strain {strain[bad_s][0]:.3g} > {self.max_strain}"
+            advice = (
+                "Either the step is unstable (reduce solver.dt, for example halve it) or the "
+                "rod itself folds there, as a coarse or soft hook can after a motor reversal: "
+                "if a smaller step stops at the same place, refine discretization.ds, stiffen "
+                "the hook, or raise solver.max_strain."
+            )
         f = int(np.searchsorted(sc.offsets, node, side="right") - 1)
         raise BlowupError(
             f"simulation blew up at t = {sim.t:.6g} s (step {sim.step}): {what} on flagellum "
-            f"{f}, node {node - sc.offsets[f]}.  The time step dt = {sim.dt:.3g} s is probably "
-            f"past the explicit stability limit: reduce solver.dt (for example halve it) or "
-            f"coarsen discretization.ds / enlarge the blob.  Frames up to here are kept."
+            f"{f}, node {node - sc.offsets[f]}.  {advice}  Frames up to here are kept."
         )
