@@ -9,7 +9,7 @@ import pytest
 import xarray as xr
 
 import flagsim
-from flagsim.analysis.metrics import summary
+from flagsim.analysis.metrics import axis_tilt_deg, summary
 from flagsim.cli.movie import write_movie
 
 FIGURES = Path(__file__).resolve().parents[1] / "experiments" / "figures.py"
@@ -42,6 +42,17 @@ def test_bundle_onset_and_completion_from_the_tip_distances():
     assert row["steady_tip_distance_um"] == pytest.approx(0.1, abs=1e-9)
     never = summary(two_tips(np.linspace(0, 1, 11), lambda t: 2 + 0 * t))
     assert np.isnan(never["bundle_onset_s"]) and np.isnan(never["bundle_complete_s"])
+
+
+def test_axis_tilt_measures_a_flagellum_leaning_over():
+    t = np.linspace(0, 1, 5)
+    s = np.linspace(0, 2, 21)
+    lean = np.radians(30 * t)  # leans steadily to 30 degrees in the xz plane
+    X = np.zeros((t.size, 1, s.size, 3))
+    X[:, 0, :, 0] = np.sin(lean)[:, None] * s
+    X[:, 0, :, 2] = np.cos(lean)[:, None] * s
+    ds = xr.Dataset({"X": (("time", "flagellum", "point", "xyz"), X)}, coords={"time": t})
+    np.testing.assert_allclose(axis_tilt_deg(ds)[:, 0], 30 * t, atol=1e-9)
 
 
 @pytest.fixture(scope="module")

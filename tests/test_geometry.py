@@ -8,7 +8,7 @@ import pytest
 from flagsim.dynamics.rhs import Model
 from flagsim.model.flagellum import Flagellum
 from flagsim.model.geometry import reference_rod
-from flagsim.model.polymorph import TABLE_I, Form, get_form, helix_from_strain
+from flagsim.model.polymorph import TABLE_I, Form, helix_from_strain
 from flagsim.model.scene import build_scene
 
 from .helix import fit_helix
@@ -26,11 +26,6 @@ def test_table_one_curvature_and_twist_from_pitch_and_radius(name):
     radius, pitch = helix_from_strain(f.kappa0, f.tau0)
     assert radius == pytest.approx(f.radius, rel=1e-12)
     assert pitch == pytest.approx(f.handedness * f.pitch, rel=1e-12)
-
-
-def test_unknown_form_is_named():
-    with pytest.raises(ValueError, match=r"unknown polymorphic form 'curly2'.*normal"):
-        get_form("curly2")
 
 
 @pytest.mark.parametrize("name", PRINTED)

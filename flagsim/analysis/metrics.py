@@ -37,6 +37,24 @@ def closest_approach(ds: xr.Dataset) -> np.ndarray:
     return out
 
 
+def axis_tilt_deg(ds: xr.Dataset) -> np.ndarray:
+    """(time, flagellum) angle (deg) between each flagellum's axis now and at t = 0.
+
+    The axis is the direction from the motor node to the flagellum's mean point, so it
+    shows a flagellum leaning over on its hook (whirling, buckling) but not its rotation.
+    """
+    X = ds.X.values
+    axis = np.nanmean(X, axis=2) - X[:, :, 0]
+    with np.errstate(invalid="ignore"):  # a flagellum with no extent has no axis: NaN
+        axis /= np.linalg.norm(axis, axis=-1, keepdims=True)
+    cos = np.clip(np.einsum("tfk,fk->tf", axis, axis[0]), -1.0, 1.0)
+    return np.degrees(np.arccos(cos))
+
+
+def _max(a: np.ndarray) -> float:
+    return float(np.nanmax(a)) if np.isfinite(a).any() else float("nan")
+
+
 def first_time(t: np.ndarray, flag: np.ndarray) -> float:
     """First time ``flag`` holds, NaN if never."""
     hits = np.flatnonzero(flag)
@@ -44,7 +62,8 @@ def first_time(t: np.ndarray, flag: np.ndarray) -> float:
 
 
 def summary(ds: xr.Dataset, meet: float = MEET_UM, bundle: float = BUNDLE_UM) -> dict:
-    """Metrics of one run: steady flux and energies, bundle onset and completion, tips."""
+    """Metrics of one run: steady flux and energies, axis tilt, bundle onset and completion,
+    tips."""
     t = ds.time.values
     late = t >= 0.5 * t[-1]  # "steady": the second half of the run
     tail = t >= 0.8 * t[-1]
@@ -55,6 +74,7 @@ def summary(ds: xr.Dataset, meet: float = MEET_UM, bundle: float = BUNDLE_UM) ->
         "mean_flux_um3_s": float(ds.flux.values[late].mean()),
         "mean_bend_energy": float(ds.energy.sel(kind="bend").values[late].mean()),
         "mean_twist_energy": float(ds.energy.sel(kind="twist").values[late].mean()),
+        "max_tilt_deg": _max(axis_tilt_deg(ds)),
     }
     if tips.shape[1]:
         onset = first_time(t, closest_approach(ds) <= meet)

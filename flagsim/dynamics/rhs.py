@@ -32,9 +32,6 @@ class State:
     D: np.ndarray
     P: np.ndarray
 
-    def copy(self) -> State:
-        return State(self.X.copy(), self.D.copy(), self.P.copy())
-
 
 class _Polymorph:
     """Intrinsic strain of one scheduled flagellum's segments as its kinks run (Fig. 3)."""
@@ -44,7 +41,6 @@ class _Polymorph:
         self.segments = slice(first, first + scene.offsets[f + 1] - scene.offsets[f] - 1)
         self.s_mid = scene.s[scene.seg[self.segments]] + 0.5 * scene.ds[self.segments]
         self.base = scene.omega0[self.segments].copy()
-        self.schedule = schedule
         rest = scene.flagella[f].form
         forms = [rest] + [form for _, form in schedule.transitions]
         self.scale = np.array(
@@ -62,7 +58,7 @@ class _Polymorph:
         lo, hi = self._steady
         if lo <= t < hi:
             return
-        state = np.searchsorted(self._times, t - self._delay)  # = schedule.state(s_mid, t)
+        state = np.searchsorted(self._times, t - self._delay)  # PolymorphSchedule.state
         if not np.array_equal(state, self.state) or hi < lo:
             self.state = state
             omega0[self.segments] = self.base * self.scale[state]

@@ -53,16 +53,6 @@ def helix_from_strain(kappa: float, tau: float) -> tuple[float, float]:
     return kappa / k2, 2 * math.pi * tau / k2
 
 
-def get_form(name: str) -> Form:
-    """The Table I form called ``name``; a clear error listing the known ones otherwise."""
-    try:
-        return TABLE_I[name]
-    except KeyError:
-        raise ValueError(
-            f"unknown polymorphic form {name!r}; known forms: {', '.join(TABLE_I)}"
-        ) from None
-
-
 @dataclass(frozen=True)
 class PolymorphSchedule:
     """Prescribed polymorphic transformations of one filament (paper Sec. II B, Fig. 3).
