@@ -15,7 +15,7 @@ from flagsim.config.build import ConfigError, build_scene_from, flux_disk, to_co
 from flagsim.config.schema import Config
 from flagsim.dynamics.rhs import Model, State
 from flagsim.dynamics.stability import euler_limit
-from flagsim.dynamics.steppers import STEPPERS
+from flagsim.dynamics.steppers import make_stepper
 from flagsim.simulation.diagnostics import FrameSpec
 from flagsim.simulation.guard import BlowupGuard
 from flagsim.simulation.loop import Simulation, steps_between
@@ -62,8 +62,15 @@ def simulate(
     config = to_config(cfg)
     scene = build_scene_from(config)
     dt = config.solver.dt
-    check_time_step(dt, scene, config.solver.allow_unstable)
-    model = Model(scene)
+    solver = config.solver
+    if solver.integrator == "adaptive":  # dt is its longest substep; it finds the limit itself
+        stepper = make_stepper(
+            "adaptive", scene.eps, solver.tolerance, min(dt, euler_limit(scene)[0])
+        )
+    else:
+        check_time_step(dt, scene, solver.allow_unstable)
+        stepper = make_stepper(solver.integrator, scene.eps, solver.tolerance, dt)
+    model = Model(scene, solver.precision)
     n_steps = round(config.t_end / dt)
     every = steps_between(config.output.every, dt)
     spec = FrameSpec(scene, flux_disk(config, scene), triads=config.output.triads)
@@ -74,8 +81,10 @@ def simulate(
     else:
         resume_from = None
         if Path(output).exists() and config.resume:
-            step0, X, D, P = _resume_point(output, attrs["config"])
+            step0, X, D, P, h = _resume_point(output, attrs["config"])
             state = State(X, D, P)
+            if hasattr(stepper, "h") and h == h:  # not NaN
+                stepper.h = h
             resume_from = step0 * dt
         elif Path(output).exists() and not config.output.overwrite:
             raise ConfigError(
@@ -95,7 +104,6 @@ def simulate(
     show = config.output.progress if config.output.progress is not None else interactive()
     if show:
         callbacks.append(Progress(max(1, n_steps // 500), n_steps * dt))
-    stepper = STEPPERS[config.solver.integrator]
     sim = Simulation(model, stepper, dt, n_steps, state, step0=step0, callbacks=callbacks)
     sim.run()
     if output is None:

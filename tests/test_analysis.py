@@ -88,3 +88,23 @@ def test_movie_of_a_run(cycle_run, tmp_path):
     mp4 = write_movie(cycle_run, tmp_path / "run.mp4", fps=10)
     head = mp4.read_bytes()[:12]
     assert head[4:8] == b"ftyp" and mp4.stat().st_size > 5_000
+
+
+def test_hook_angle_measures_the_bend_at_the_hook():
+    """A two-segment hook along z, then a filament turned by 40 degrees about y at the hook's
+    end: the hook angle is 40 degrees whatever the filament does further on."""
+    t = np.array([0.0, 1.0])
+    X = np.zeros((2, 1, 6, 3))
+    X[:, 0, :3, 2] = [0.0, 0.1, 0.2]
+    for k, theta in enumerate((0.0, np.radians(40))):
+        d = np.array([np.sin(theta), 0.0, np.cos(theta)])
+        X[k, 0, 3:] = X[k, 0, 2] + np.outer([0.1, 0.2, 0.3], d)
+    X[1, 0, 5] += [0.0, 0.05, 0.0]  # the filament's far end wiggles: not the hook
+    ds = xr.Dataset(
+        {"X": (("time", "flagellum", "point", "xyz"), X)},
+        coords={"time": t},
+        attrs={"n_hook_segments": [2]},
+    )
+    from flagsim.analysis.metrics import hook_angle_deg
+
+    np.testing.assert_allclose(hook_angle_deg(ds)[:, 0], [0.0, 40.0], atol=1e-9)

@@ -63,3 +63,17 @@ def test_forcing_an_unstable_step_stops_with_a_clear_error():
     cfg = {**BASE, "flagellum": L3, "solver": {"dt": 1e-5, "allow_unstable": True}}
     with pytest.warns(UserWarning), pytest.raises(BlowupError, match=r"reduce solver\.dt"):
         flagsim.simulate(cfg)
+
+
+def test_float32_kernel_tracks_float64():
+    """solver.precision=float32 sums the flow in single precision: the trajectory and the
+    flux agree with float64 to far below the discretization error."""
+    runs = {
+        p: flagsim.simulate({**BASE, "solver": {"dt": 1e-6, "precision": p}})
+        for p in ("float64", "float32")
+    }
+    a, b = runs["float64"], runs["float32"]
+    sensible(b)
+    assert float(np.abs(a.X - b.X).max()) < 1e-4  # um, after 10 ms
+    np.testing.assert_allclose(b.flux.values[1:], a.flux.values[1:], rtol=1e-3)
+    np.testing.assert_allclose(b.energy.values, a.energy.values, rtol=1e-3, atol=1e-9)

@@ -52,6 +52,21 @@ def test_kernel_matches_direct_sums(cloud, monkeypatch, threshold):
     )
 
 
+@pytest.mark.parametrize("threshold", [0, 10**12], ids=["parallel", "serial"])
+def test_float32_sums_are_single_precision_and_accurate(cloud, monkeypatch, threshold):
+    """float32 arrays in, float32 sums out, within single-precision round-off of the truth."""
+    monkeypatch.setattr(stokes, "PARALLEL_PAIRS", threshold)
+    t, s, g, m = (stokes.soa(a).astype(np.float32) for a in cloud)
+    uw = np.empty((6, t.shape[1]), np.float32)
+    u = np.empty((3, t.shape[1]), np.float32)
+    stokes.rs_uw_soa(t, s, g, m, 0.3, MU, uw)
+    stokes.rs_u_soa(t, s, g, m, 0.3, MU, u)
+    ur, wr = reference_sums(*cloud, 0.3, MU)
+    for got, want in ((uw[:3].T, ur), (uw[3:].T, wr), (u.T, ur)):
+        error = np.abs(got - want).max() / np.abs(want).max()
+        assert 1e-9 < error < 1e-5  # not float64 in disguise, and not worse than float32
+
+
 def test_w_is_half_curl_u_and_u_is_divergence_free(cloud):
     t, s, g, m = cloud
     eps, h = 0.4, 1e-4

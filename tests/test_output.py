@@ -37,8 +37,8 @@ def test_killed_job_keeps_its_frames_and_resumes_to_the_same_answer(tmp_path):
             with xr.open_dataset(result, engine="h5netcdf") as ds:
                 if ds.sizes["time"] >= 6:
                     break
-        except (OSError, KeyError, ValueError):
-            continue
+        except (OSError, KeyError, ValueError, RuntimeError):
+            continue  # caught mid-batch: the writer has the file open (h5py's RuntimeError)
     p.send_signal(signal.SIGKILL)
     p.wait()
     with xr.open_dataset(result, engine="h5netcdf") as ds:

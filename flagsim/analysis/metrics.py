@@ -51,6 +51,24 @@ def axis_tilt_deg(ds: xr.Dataset) -> np.ndarray:
     return np.degrees(np.arccos(cos))
 
 
+def hook_angle_deg(ds: xr.Dataset) -> np.ndarray:
+    """(time, flagellum) angle (deg) between the first filament segment and the motor axis.
+
+    The motor axis is the hook's direction at t = 0; the hook's end is found from the
+    ``n_hook_segments`` attribute.  A hook bent far over (buckled, Fig. 10) shows here even
+    when the flagellum as a whole does not lean.
+    """
+    X = ds.X.values
+    n_hook = np.atleast_1d(ds.attrs["n_hook_segments"]).astype(int)
+    out = np.empty(X.shape[:2])
+    for f, k in enumerate(n_hook):
+        axis = X[0, f, 1] - X[0, f, 0]
+        seg = X[:, f, k + 1] - X[:, f, k]
+        cos = seg @ axis / (np.linalg.norm(seg, axis=-1) * np.linalg.norm(axis))
+        out[:, f] = np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+    return out
+
+
 def _max(a: np.ndarray) -> float:
     return float(np.nanmax(a)) if np.isfinite(a).any() else float("nan")
 
@@ -76,6 +94,8 @@ def summary(ds: xr.Dataset, meet: float = MEET_UM, bundle: float = BUNDLE_UM) ->
         "mean_twist_energy": float(ds.energy.sel(kind="twist").values[late].mean()),
         "max_tilt_deg": _max(axis_tilt_deg(ds)),
     }
+    if "n_hook_segments" in ds.attrs:
+        row["max_hook_angle_deg"] = _max(hook_angle_deg(ds))
     if tips.shape[1]:
         onset = first_time(t, closest_approach(ds) <= meet)
         done = first_time(t, np.all(tips <= bundle, axis=1))

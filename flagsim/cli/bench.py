@@ -3,7 +3,8 @@
     flagsim-bench kernel            # pairs/s of the regularized Stokes kernel (u and w)
     flagsim-bench kernel --numpy    # ... and of a plain vectorized-numpy version, side by side
     flagsim-bench step              # cost of one time step, and what each feature adds
-    flagsim-bench stability         # measured largest stable Euler step vs the estimate
+    flagsim-bench stability         # stability map: largest stable step per integrator,
+                                    #   over (ds, eps) and the moduli, vs the estimate
     flagsim-bench split             # one step split into kernel / rod / contact / output
     flagsim-bench integrators       # error against cost of Euler and Heun
 
@@ -75,7 +76,20 @@ def bench_kernel(sizes=(303, 1212, 4000), repeats: int = 7, with_numpy: bool = F
         out6, out3 = np.empty((6, n)), np.empty((3, n))
         t_uw = _median_time(lambda: rs_uw_soa(x, x, g, m, 0.105, 1e-6, out6), repeats)  # noqa: B023
         t_u = _median_time(lambda: rs_u_soa(x, x, g, m, 0.105, 1e-6, out3), repeats)  # noqa: B023
-        row = {"n": n, "pairs": n * n, "uw_pairs_per_s": n * n / t_uw, "u_pairs_per_s": n * n / t_u}
+        x32, g32, m32 = (a.astype(np.float32) for a in (x, g, m))
+        out32 = np.empty((6, n), np.float32)
+        t_32 = _median_time(
+            lambda: rs_uw_soa(x32, x32, g32, m32, 0.105, 1e-6, out32),  # noqa: B023
+            repeats,
+        )
+        row = {
+            "n": n,
+            "pairs": n * n,
+            "uw_pairs_per_s": n * n / t_uw,
+            "u_pairs_per_s": n * n / t_u,
+            "uw_float32_pairs_per_s": n * n / t_32,
+            "float32_speedup": t_uw / t_32,
+        }
         if with_numpy and n <= 1212:
             xt, gt, mt = x.T.copy(), g.T.copy(), m.T.copy()
             t_np = _median_time(lambda: numpy_uw(xt, xt, gt, mt, 0.105, 1e-6), 3)  # noqa: B023
@@ -292,51 +306,108 @@ def bench_integrators(t_end: float = 2e-4) -> list[dict]:
     return rows
 
 
-def _euler_holds(cfg: dict, dt: float, steps: int) -> bool:
-    """Does forward Euler at ``dt`` keep a spinning-up 3 um flagellum bounded for ``steps``?"""
+def _holds(cfg: dict, integrator: str, dt: float, steps: int) -> bool:
+    """Does ``integrator`` at ``dt`` keep a spinning-up 3 um flagellum bounded for ``steps``?"""
     from flagsim.config.build import build_scene_from, to_config
     from flagsim.dynamics.rhs import Model
-    from flagsim.dynamics.steppers import euler
+    from flagsim.dynamics.steppers import STEPPERS
 
     model = Model(build_scene_from(to_config(cfg)))
+    stepper = STEPPERS[integrator]
     state = model.initial_state()
     for i in range(steps):
-        state = euler(model, state, i * dt, dt)
+        state = stepper(model, state, i * dt, dt)
         if i % 50 == 0 and not (np.isfinite(state.X).all() and np.abs(model.sigma).max() < 0.5):
             return False
     return bool(np.isfinite(state.X).all() and np.abs(model.sigma).max() < 0.5)
 
 
-def bench_stability(
-    points=((0.1, 0.35), (0.1, 0.175), (0.1, 0.7), (0.06, 0.21), (0.05, 0.35), (0.03, 0.105)),
-    steps: int = 2000,
-) -> list[dict]:
-    """Bisect (7 halvings of a log bracket) the largest stable Euler step per (ds, eps)."""
+def _adaptive_substep(cfg: dict, first: float, steps: int, tolerance: float = 1e-4) -> float:
+    """Median substep (s) the adaptive stepper settles at over ~``steps`` substeps."""
     from flagsim.config.build import build_scene_from, to_config
+    from flagsim.dynamics.rhs import Model
+    from flagsim.dynamics.steppers import Adaptive
+
+    model = Model(build_scene_from(to_config(cfg)))
+    adaptive = Adaptive(tolerance, first, model.scene.eps)
+    state, substeps = model.initial_state(), []
+    for i in range(steps):
+        state = adaptive(model, state, i * 4 * first, 4 * first)
+        substeps.append(adaptive.h)
+        if adaptive.accepted >= steps:
+            break
+    return float(np.median(substeps[len(substeps) // 2 :]))
+
+
+# (label, ds um, eps um, filament moduli scaled by): the (ds, eps) plane, then the moduli
+STABILITY_POINTS = (
+    ("paper moduli", 0.1, 0.35, {}),
+    ("paper moduli", 0.1, 0.175, {}),
+    ("paper moduli", 0.1, 0.7, {}),
+    ("paper moduli", 0.06, 0.21, {}),
+    ("paper moduli", 0.05, 0.35, {}),
+    ("paper moduli", 0.03, 0.105, {}),
+    ("shear, stretch x 1/4", 0.1, 0.35, {"shear": 0.25, "stretch": 0.25}),
+    ("shear, stretch x 4", 0.1, 0.35, {"shear": 4.0, "stretch": 4.0}),
+    ("bend, twist x 10", 0.1, 0.35, {"bend": 10.0, "twist": 10.0}),
+    ("bend, twist x 100", 0.1, 0.35, {"bend": 100.0, "twist": 100.0}),
+    ("bend, twist x 1/10", 0.03, 0.105, {"bend": 0.1, "twist": 0.1}),
+)
+
+
+def bench_stability(
+    points=STABILITY_POINTS, integrators=("euler", "heun"), steps: int = 2000
+) -> list[dict]:
+    """Bisect (7 halvings of a log bracket) the largest stable step per point and integrator,
+    beside the estimate flagsim enforces and the substep the adaptive stepper settles at."""
+    from flagsim.config.build import build_scene_from, to_config
+    from flagsim.config.schema import FilamentConfig
     from flagsim.dynamics.stability import euler_limit
 
     rows = []
-    for ds, eps in points:
+    for label, ds, eps, scale in points:
+        moduli = {k: getattr(FilamentConfig, k) * v for k, v in scale.items()}
         cfg = {
             "discretization": {"ds": ds, "eps": eps},
-            "flagellum": {"filament": {"length": 2.94}},
+            "flagellum": {"filament": {"length": 2.94, **moduli}},
         }
-        lo, hi = 2e-8, 5e-5
-        for _ in range(7):
-            mid = (lo * hi) ** 0.5
-            lo, hi = (mid, hi) if _euler_holds(cfg, mid, steps) else (lo, mid)
         estimate, mode = euler_limit(build_scene_from(to_config(cfg)))
-        rows.append(
-            {
-                "ds_um": ds,
-                "eps_um": eps,
-                "measured_dt_max_s": lo,
-                "estimate_s": estimate,
-                "estimate_over_measured": estimate / lo,
-                "mode": mode,
-            }
-        )
+        row = {"moduli": label, "ds_um": ds, "eps_um": eps, "estimate_s": estimate, "mode": mode}
+        for name in integrators:
+            lo, hi = estimate / 5, estimate * 7  # first probe 1.18 x the estimate
+            for _ in range(7):
+                mid = (lo * hi) ** 0.5
+                lo, hi = (mid, hi) if _holds(cfg, name, mid, steps) else (lo, mid)
+            row[f"{name}_dt_max_s"] = lo
+            row[f"estimate_over_{name}"] = estimate / lo
+        row["adaptive_substep_s"] = _adaptive_substep(cfg, estimate, steps)
+        rows.append(row)
     return rows
+
+
+def plot_stability(rows: list[dict], path: str) -> None:
+    """Measured largest stable step against the estimate, one marker per integrator."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(4.8, 4.2))
+    est = np.array([r["estimate_s"] for r in rows])
+    for key, marker, label in (
+        ("euler_dt_max_s", "o", "Euler, largest stable dt"),
+        ("heun_dt_max_s", "s", "Heun, largest stable dt"),
+        ("adaptive_substep_s", "x", "adaptive (tol 1e-4 um), settled substep"),
+    ):
+        if key in rows[0]:
+            ax.loglog(est, [r[key] for r in rows], marker, mfc="none", label=label)
+    span = np.array([est.min() / 2, est.max() * 2])
+    ax.loglog(span, span, "k-", lw=0.8, label="estimate (refused above)")
+    ax.set_xlabel("estimated limit 27 mu eps^2/b, 4.3 mu eps^4/a (s)")
+    ax.set_ylabel("measured (s)")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
 
 
 def _table(rows: list[dict]) -> str:
@@ -367,8 +438,9 @@ def main(argv: list[str] | None = None) -> None:
     st = sub.add_parser("step", help="cost of one time step and of each modelled feature")
     st.add_argument("--ds", type=float, default=0.03, help="point spacing, um")
     st.add_argument("--repeats", type=int, default=7)
-    sb = sub.add_parser("stability", help="measured largest stable Euler step vs the estimate")
+    sb = sub.add_parser("stability", help="stability map: largest stable step vs the estimate")
     sb.add_argument("--steps", type=int, default=2000)
+    sb.add_argument("--plot", help="also draw the map into this PNG")
     sp = sub.add_parser("split", help="one step split into kernel / rod / contact / output")
     sp.add_argument("--ds", type=float, default=0.03)
     sub.add_parser("integrators", help="error against cost of Euler and Heun")
@@ -384,7 +456,10 @@ def main(argv: list[str] | None = None) -> None:
     elif args.what == "step":
         print(_table(bench_step(args.ds, args.repeats)))
     elif args.what == "stability":
-        print(_table(bench_stability(steps=args.steps)))
+        rows = bench_stability(steps=args.steps)
+        print(_table(rows))
+        if args.plot:
+            plot_stability(rows, args.plot)
     elif args.what == "split":
         print(_table(bench_split(args.ds)))
     elif args.what == "integrators":

@@ -16,7 +16,7 @@ from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from flagsim.config.schema import Config, FlagellumSlot
-from flagsim.dynamics.steppers import STEPPERS
+from flagsim.dynamics.steppers import INTEGRATORS
 from flagsim.hydro import Disk
 from flagsim.model import layouts
 from flagsim.model.flagellum import Flagellum
@@ -190,10 +190,13 @@ def check(c: Config) -> None:
             f"a {fil.length + hook.length} um flagellum"
         )
     positive("solver.dt", c.solver.dt)
-    if c.solver.integrator not in STEPPERS:
+    if c.solver.integrator not in INTEGRATORS:
         errors.append(
-            f"solver.integrator: unknown {c.solver.integrator!r}; known: {', '.join(STEPPERS)}"
+            f"solver.integrator: unknown {c.solver.integrator!r}; known: {', '.join(INTEGRATORS)}"
         )
+    positive("solver.tolerance", c.solver.tolerance)
+    if c.solver.precision not in ("float64", "float32"):
+        errors.append(f"solver.precision: {c.solver.precision!r} is not float64 or float32")
     if not (math.isfinite(c.t_end) and c.t_end >= 0):
         errors.append(f"t_end must be a non-negative number of seconds, got {c.t_end!r}")
     positive("output.every", c.output.every)

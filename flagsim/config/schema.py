@@ -139,7 +139,13 @@ class DiscretizationConfig:
 @dataclass
 class SolverConfig:
     dt: float = 1.0e-7  # time step, s (paper: 1.25e-7 at ds = 0.03, at the edge of stability)
-    integrator: str = "euler"  # euler (first order, the paper's) | heun (second order, 2x cost)
+    # euler (first order, the paper's) | heun (second order, 2x cost) | adaptive (Heun with an
+    # embedded Euler error estimate: substeps within each dt, rejected ones rolled back)
+    integrator: str = "euler"
+    tolerance: float = 1.0e-4  # adaptive: local position error allowed per substep, um
+    # precision of the regularized Stokes sums: float64 | float32 (about 2x faster kernel;
+    # the state and the rod mechanics stay float64)
+    precision: str = "float64"
     max_strain: float = 1.0  # stop the run if a shear/stretch strain passes this (blow-up guard)
     # dt above the estimated stability limit is refused; true runs it anyway, with a warning
     allow_unstable: bool = False

@@ -71,10 +71,15 @@ class _Polymorph:
 
 
 class Model:
-    """The right-hand side of the rod-fluid system for one scene, with its work buffers."""
+    """The right-hand side of the rod-fluid system for one scene, with its work buffers.
 
-    def __init__(self, scene: Scene):
+    ``precision`` is that of the regularized Stokes sums ("float64" or "float32": about twice
+    the pairs/s, relative velocity error ~1e-6); the state and the rod mechanics are float64.
+    """
+
+    def __init__(self, scene: Scene, precision: str = "float64"):
         self.scene = scene
+        self._dtype = np.dtype(precision)
         n, nseg = scene.n_nodes, scene.seg.size
         self.g = np.zeros((n, 3))
         self.m = np.zeros((n, 3))
@@ -82,8 +87,8 @@ class Model:
         self.sigma = np.zeros((nseg, 3))
         self.omega0 = scene.omega0.copy()
         self.contact_pairs = 0
-        self._uw = np.empty((6, n))
-        self._u_tracers = np.empty((3, scene.tracers0.shape[0]))
+        self._uw = np.empty((6, n), self._dtype)
+        self._u_tracers = np.empty((3, scene.tracers0.shape[0]), self._dtype)
         self._slip = 1.0 / (scene.fluid.drag * scene.ds_node)[:, None]
         self._contact = scene.n_flagella > 1
         self._polymorphs = [
@@ -133,15 +138,16 @@ class Model:
         :meth:`constrain`, which every stepper calls after each update, overrides them."""
         g, m = self.loads(state.X, state.D, t)
         sc = self.scene
-        x = np.ascontiguousarray(state.X.T)
-        gt, mt = np.ascontiguousarray(g.T), np.ascontiguousarray(m.T)
+        dtype = self._dtype
+        x = np.ascontiguousarray(state.X.T, dtype)
+        gt, mt = np.ascontiguousarray(g.T, dtype), np.ascontiguousarray(m.T, dtype)
         rs_uw_soa(x, x, gt, mt, sc.eps, sc.fluid.viscosity, self._uw)
         V = self._uw[:3].T + g * self._slip
-        W = np.ascontiguousarray(self._uw[3:].T)
+        W = np.ascontiguousarray(self._uw[3:].T, np.float64)
         if state.P.shape[0]:
-            p = np.ascontiguousarray(state.P.T)
+            p = np.ascontiguousarray(state.P.T, dtype)
             rs_u_soa(p, x, gt, mt, sc.eps, sc.fluid.viscosity, self._u_tracers)
-            U = self._u_tracers.T.copy()
+            U = self._u_tracers.T.astype(np.float64)
         else:
             U = state.P
         return V, W, U

@@ -16,6 +16,10 @@ from flagsim.kernels.rod import rotate_frames
 Stepper = Callable[[Model, State, float, float], State]
 
 
+class BlowupError(RuntimeError):
+    """The state became non-finite, a strain passed its bound, or no step could be taken."""
+
+
 def _advance(model: Model, state: State, rates, t_new: float, dt: float) -> State:
     """``state`` moved by ``rates`` = (V, W, U) over dt, with the motors set for t_new."""
     V, W, U = rates
@@ -45,3 +49,74 @@ def heun(model: Model, state: State, t: float, dt: float) -> State:
 
 
 STEPPERS: dict[str, Stepper] = {"euler": euler, "heun": heun}
+INTEGRATORS = (*STEPPERS, "adaptive")
+
+
+class Adaptive:
+    """Heun with an embedded Euler error estimate, error control and rollback.
+
+    One call advances the loop's step dt in substeps h <= dt.  Each substep computes Euler and
+    Heun from the same two right-hand sides; their difference (h/2)|k2 - k1| estimates
+    Euler's local error and bounds Heun's, which is kept (local extrapolation).  The error is
+    the largest change of a position or of a triad vector times eps (so both are in um);
+    a substep whose error passes ``tolerance`` (um), or whose state is not finite, is
+    rejected: the state rolls back and h shrinks.  After each substep h is scaled by
+    0.9 (tolerance/error)^(1/2), within [0.2, 2].  Past the explicit stability limit the
+    error estimate grows step by step, so the controller also finds that limit by itself.
+
+    ``h`` (s) is the substep the next call starts with; it is saved in checkpoints so that a
+    resumed run repeats the uninterrupted one.  A substep pushed below 1e-4 of the first one
+    stops the run (:class:`BlowupError`) rather than crawl.
+    """
+
+    def __init__(self, tolerance: float, first_step: float, eps: float):
+        self.tolerance = tolerance
+        self.h = first_step
+        self.h_min = 1e-4 * first_step
+        self.eps = eps
+        self.accepted = 0
+        self.rejected = 0
+
+    def _error(self, a: State, b: State) -> float:
+        dx = np.abs(a.X - b.X).max(initial=0.0)
+        dd = np.abs(a.D - b.D).max(initial=0.0) * self.eps
+        return max(dx, dd) / self.tolerance
+
+    def __call__(self, model: Model, state: State, t: float, dt: float) -> State:
+        t_end = t + dt
+        k1 = None
+        while t < t_end - 1e-9 * dt:
+            h = min(self.h, t_end - t)
+            if k1 is None:
+                k1 = model.rates(state, t)
+            predictor = _advance(model, state, k1, t + h, h)
+            k2 = model.rates(predictor, t + h)
+            mean = tuple(0.5 * (a + b) for a, b in zip(k1, k2, strict=True))
+            new = _advance(model, state, mean, t + h, h)
+            error = self._error(new, predictor)
+            ok = bool(np.isfinite(error)) and error <= 1.0
+            factor = 0.2 if not np.isfinite(error) else 0.9 / max(error, 1e-12) ** 0.5
+            factor = min(2.0, max(0.2, factor))
+            if ok:
+                state, t, k1 = new, t + h, None
+                self.accepted += 1
+                if h == self.h or factor < 1.0:  # a substep cut short to land on t_end
+                    self.h = h * factor  # says nothing about a longer one
+            else:
+                self.rejected += 1
+                self.h = h * factor
+                if self.h < self.h_min:
+                    raise BlowupError(
+                        f"the adaptive step fell below {self.h_min:.3g} s at t = {t:.6g} s "
+                        f"(error {error:.3g} x solver.tolerance = {self.tolerance:.3g} um): the "
+                        "rod is folding or blowing up there; check the scene, or loosen "
+                        "solver.tolerance"
+                    )
+        return state
+
+
+def make_stepper(integrator: str, eps: float, tolerance: float, first_step: float) -> Stepper:
+    """The stepper named ``integrator``; an :class:`Adaptive` one starts at ``first_step`` (s)."""
+    if integrator == "adaptive":
+        return Adaptive(tolerance, first_step, eps)
+    return STEPPERS[integrator]

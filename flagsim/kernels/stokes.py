@@ -14,7 +14,9 @@ all times 1/(8 pi mu).  Units: positions and eps in um, g in g um/s^2, m in g um
 mu in g/(um s); u in um/s, w in rad/s.
 
 The sums are laid out structure-of-arrays (one contiguous array per component) so that
-LLVM vectorizes the inner loop over sources; targets are split over threads.
+LLVM vectorizes the inner loop over sources; targets are split over threads.  They run in
+the precision of the arrays passed (float64 or float32): the numeric constants come in as
+an array of that dtype, because a Python float literal would promote float32 to float64.
 """
 
 from __future__ import annotations
@@ -30,27 +32,37 @@ PARALLEL_PAIRS = 40_000
 
 
 @nb.njit(**_JIT)
-def _uw_row(i, t, s, g, m, e2, scale, out):  # pragma: no cover - compiled
-    """out[:, i] <- u (0:3) and w (3:6) at target i from every source."""
+def _uw_row(i, t, s, g, m, k, out):  # pragma: no cover - compiled
+    """out[:, i] <- u (0:3) and w (3:6) at target i from every source (k: see _constants)."""
+    e2, scale, zero, one = k[0], k[1], k[2], k[3]
     e4 = e2 * e2
+    c2e2, c25e2, c25e4, c175e2, half, c15, c525e2 = (
+        k[4] * e2,
+        k[5] * e2,
+        k[5] * e4,
+        k[6] * e2,
+        k[7],
+        k[8],
+        k[9] * e2,
+    )
     xi = t[0, i]
     yi = t[1, i]
     zi = t[2, i]
     sx, sy, sz = s[0], s[1], s[2]
     gx, gy, gz = g[0], g[1], g[2]
     mx, my, mz = m[0], m[1], m[2]
-    ux = 0.0
-    uy = 0.0
-    uz = 0.0
-    wx = 0.0
-    wy = 0.0
-    wz = 0.0
+    ux = zero
+    uy = zero
+    uz = zero
+    wx = zero
+    wy = zero
+    wz = zero
     for j in range(sx.size):
         dx = xi - sx[j]
         dy = yi - sy[j]
         dz = zi - sz[j]
         r2 = dx * dx + dy * dy + dz * dz
-        ir = 1.0 / math.sqrt(r2 + e2)
+        ir = one / math.sqrt(r2 + e2)
         ir2 = ir * ir
         ir3 = ir2 * ir
         ir5 = ir3 * ir2
@@ -61,11 +73,11 @@ def _uw_row(i, t, s, g, m, e2, scale, out):  # pragma: no cover - compiled
         qx = mx[j]
         qy = my[j]
         qz = mz[j]
-        a = (r2 + 2.0 * e2) * ir3
+        a = (r2 + c2e2) * ir3
         b = (fx * dx + fy * dy + fz * dz) * ir3
-        c = (r2 + 2.5 * e2) * ir5
-        d1 = (2.5 * e4 - 1.75 * e2 * r2 - 0.5 * r2 * r2) * ir7
-        d2 = (1.5 * r2 + 5.25 * e2) * ir7 * (qx * dx + qy * dy + qz * dz)
+        c = (r2 + c25e2) * ir5
+        d1 = (c25e4 - c175e2 * r2 - half * r2 * r2) * ir7
+        d2 = (c15 * r2 + c525e2) * ir7 * (qx * dx + qy * dy + qz * dz)
         ux += a * fx + b * dx + c * (qy * dz - qz * dy)
         uy += a * fy + b * dy + c * (qz * dx - qx * dz)
         uz += a * fz + b * dz + c * (qx * dy - qy * dx)
@@ -81,27 +93,29 @@ def _uw_row(i, t, s, g, m, e2, scale, out):  # pragma: no cover - compiled
 
 
 @nb.njit(**_JIT)
-def _u_row(i, t, s, g, m, e2, scale, out):  # pragma: no cover - compiled
+def _u_row(i, t, s, g, m, k, out):  # pragma: no cover - compiled
     """out[:, i] <- u at target i (Stokeslet + rotlet) from every source."""
+    e2, scale, zero, one = k[0], k[1], k[2], k[3]
+    c2e2, c25e2 = k[4] * e2, k[5] * e2
     xi = t[0, i]
     yi = t[1, i]
     zi = t[2, i]
     sx, sy, sz = s[0], s[1], s[2]
     gx, gy, gz = g[0], g[1], g[2]
     mx, my, mz = m[0], m[1], m[2]
-    ux = 0.0
-    uy = 0.0
-    uz = 0.0
+    ux = zero
+    uy = zero
+    uz = zero
     for j in range(sx.size):
         dx = xi - sx[j]
         dy = yi - sy[j]
         dz = zi - sz[j]
         r2 = dx * dx + dy * dy + dz * dz
-        ir = 1.0 / math.sqrt(r2 + e2)
+        ir = one / math.sqrt(r2 + e2)
         ir3 = ir * ir * ir
-        a = (r2 + 2.0 * e2) * ir3
+        a = (r2 + c2e2) * ir3
         b = (gx[j] * dx + gy[j] * dy + gz[j] * dz) * ir3
-        c = (r2 + 2.5 * e2) * ir3 * ir * ir
+        c = (r2 + c25e2) * ir3 * ir * ir
         ux += a * gx[j] + b * dx + c * (my[j] * dz - mz[j] * dy)
         uy += a * gy[j] + b * dy + c * (mz[j] * dx - mx[j] * dz)
         uz += a * gz[j] + b * dz + c * (mx[j] * dy - my[j] * dx)
@@ -113,39 +127,49 @@ def _u_row(i, t, s, g, m, e2, scale, out):  # pragma: no cover - compiled
 # Separate serial and threaded entry points (Numba's cache keys on the function, so one
 # function compiled both ways would share a cache entry).
 @nb.njit(parallel=True, **_JIT)
-def _uw_threaded(t, s, g, m, e2, scale, out):  # pragma: no cover - compiled
+def _uw_threaded(t, s, g, m, k, out):  # pragma: no cover - compiled
     for i in nb.prange(t.shape[1]):
-        _uw_row(i, t, s, g, m, e2, scale, out)
+        _uw_row(i, t, s, g, m, k, out)
 
 
 @nb.njit(**_JIT)
-def _uw_serial(t, s, g, m, e2, scale, out):  # pragma: no cover - compiled
+def _uw_serial(t, s, g, m, k, out):  # pragma: no cover - compiled
     for i in range(t.shape[1]):
-        _uw_row(i, t, s, g, m, e2, scale, out)
+        _uw_row(i, t, s, g, m, k, out)
 
 
 @nb.njit(parallel=True, **_JIT)
-def _u_threaded(t, s, g, m, e2, scale, out):  # pragma: no cover - compiled
+def _u_threaded(t, s, g, m, k, out):  # pragma: no cover - compiled
     for i in nb.prange(t.shape[1]):
-        _u_row(i, t, s, g, m, e2, scale, out)
+        _u_row(i, t, s, g, m, k, out)
 
 
 @nb.njit(**_JIT)
-def _u_serial(t, s, g, m, e2, scale, out):  # pragma: no cover - compiled
+def _u_serial(t, s, g, m, k, out):  # pragma: no cover - compiled
     for i in range(t.shape[1]):
-        _u_row(i, t, s, g, m, e2, scale, out)
+        _u_row(i, t, s, g, m, k, out)
+
+
+def _constants(eps: float, mu: float, dtype) -> np.ndarray:
+    """eps^2, 1/(8 pi mu), 0, 1 and the kernel's coefficients, in the arrays' precision."""
+    return np.array(
+        [eps * eps, 1.0 / (8.0 * math.pi * mu), 0.0, 1.0, 2.0, 2.5, 1.75, 0.5, 1.5, 5.25],
+        dtype=dtype,
+    )
 
 
 def rs_uw_soa(t, s, g, m, eps: float, mu: float, out) -> None:
-    """u and w at targets t (3, n) from forces g, torques m at sources s (3, m) into out (6, n)."""
+    """u and w at targets t (3, n) from forces g, torques m at sources s (3, m) into out (6, n).
+
+    All arrays float64, or all float32 (then the sums run in float32, ~2x the pairs/s)."""
     big = t.shape[1] * s.shape[1] >= PARALLEL_PAIRS
-    (_uw_threaded if big else _uw_serial)(t, s, g, m, eps * eps, 1.0 / (8.0 * math.pi * mu), out)
+    (_uw_threaded if big else _uw_serial)(t, s, g, m, _constants(eps, mu, out.dtype), out)
 
 
 def rs_u_soa(t, s, g, m, eps: float, mu: float, out) -> None:
-    """Velocity only at targets t (3, n) into out (3, n)."""
+    """Velocity only at targets t (3, n) into out (3, n); precision as :func:`rs_uw_soa`."""
     big = t.shape[1] * s.shape[1] >= PARALLEL_PAIRS
-    (_u_threaded if big else _u_serial)(t, s, g, m, eps * eps, 1.0 / (8.0 * math.pi * mu), out)
+    (_u_threaded if big else _u_serial)(t, s, g, m, _constants(eps, mu, out.dtype), out)
 
 
 def soa(a: np.ndarray) -> np.ndarray:

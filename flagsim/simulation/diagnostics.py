@@ -150,7 +150,17 @@ class FrameSpec:
             "flux_disk_normal": list(self.disk.normal),
             "flux_disk_radius_um": self.disk.radius,
             "n_points": np.diff(self.scene.offsets).tolist(),
+            "n_hook_segments": self._hook_segments(),
         }
+
+    def _hook_segments(self) -> list[int]:
+        """Segments of each flagellum whose midpoint lies on its hook."""
+        sc = self.scene
+        out = []
+        for f, fl in enumerate(sc.flagella):
+            s = sc.s[sc.offsets[f] : sc.offsets[f + 1]]
+            out.append(int(np.count_nonzero(0.5 * (s[:-1] + s[1:]) < fl.hook_length)))
+        return out
 
 
 def _padding(offsets: np.ndarray, width: int) -> np.ndarray:

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from flagsim.dynamics.steppers import BlowupError
 
-class BlowupError(RuntimeError):
-    """The state became non-finite or a strain passed its bound."""
+__all__ = ["BlowupError", "BlowupGuard"]
 
 
 class BlowupGuard:

@@ -140,19 +140,30 @@ def save_checkpoint(path: Path, sim, t_frame: float) -> None:
         return  # the state in hand is not the frame's: keep the previous checkpoint
     tmp = path.with_suffix(".tmp.npz")
     st = sim.state
-    np.savez(tmp, step=sim.step, X=st.X, D=st.D, P=st.P)
+    # an adaptive stepper's next substep (NaN for fixed steps), so a resume repeats the run
+    h = getattr(sim.stepper, "h", np.nan)
+    np.savez(tmp, step=sim.step, X=st.X, D=st.D, P=st.P, h=h)
     tmp.replace(path)
 
 
 def load_checkpoint(path: Path):
-    """(step, X, D, P) saved by :func:`save_checkpoint`."""
+    """(step, X, D, P, h) saved by :func:`save_checkpoint`."""
     with np.load(path) as z:
-        return int(z["step"]), z["X"], z["D"], z["P"]
+        return int(z["step"]), z["X"], z["D"], z["P"], float(z["h"])
 
 
 def run_status(sim) -> dict:
-    """How far the run got: steps done and whether it reached its end (1) or not (0)."""
-    return {"steps_done": sim.step, "t_reached_s": sim.t, "complete": int(sim.step == sim.n_steps)}
+    """How far the run got: steps done and whether it reached its end (1) or not (0), and an
+    adaptive stepper's accepted and rejected substeps."""
+    status = {
+        "steps_done": sim.step,
+        "t_reached_s": sim.t,
+        "complete": int(sim.step == sim.n_steps),
+    }
+    for key in ("accepted", "rejected"):
+        if hasattr(sim.stepper, key):
+            status[f"substeps_{key}"] = getattr(sim.stepper, key)
+    return status
 
 
 def _netcdf_attrs(attrs: dict) -> dict:
