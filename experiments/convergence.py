@@ -35,13 +35,17 @@ from pathlib import Path
 import numpy as np
 
 import flagsim
-from flagsim.analysis.metrics import first_time, tip_distances
+from flagsim.analysis.metrics import closest_approach, first_time, tip_distances
 from flagsim.config.build import build_scene_from, to_config
+from flagsim.config.schema import ContactConfig
 from flagsim.dynamics.stability import euler_limit
+from flagsim.dynamics.steppers import BlowupError
 
 SINGLE_T, SINGLE_EVERY, PERIOD = 0.02, 2.5e-4, 0.01  # s; PERIOD = one turn at 100 Hz
 BUNDLE_T, BUNDLE_EVERY = 0.04, 5e-4
+CONTACT_T = 0.1  # s: the pair first touches at ~0.07 s
 PAPER_EPS = 0.105  # um
+CONTACT_UM = ContactConfig.distance  # D_m
 
 
 def safe_dt(cfg: dict) -> float:
@@ -89,17 +93,38 @@ def single_cases() -> list[tuple[str, str, dict]]:
     return cases
 
 
+def contact_cases() -> list[tuple[str, str, dict]]:
+    """Two parallel flagella (Fig. 10, hook a/10) at ds = 0.06 um until they touch."""
+    pair = {"scene": {"layout": "parallel"}, "flagellum": {"hook": {"bend_ratio": 0.1}}}
+    limit = euler_limit(build_scene_from(to_config({"discretization": {"ds": 0.06}})))[0]
+    h = safe_dt({"discretization": {"ds": 0.06}})
+    study = "contact"
+    return [
+        (study, f"euler dt {h / 4:.3g} (reference)", {**pair, **_resolution(0.06, dt=h / 4)}),
+        (study, f"euler dt {h:.3g}", {**pair, **_resolution(0.06, dt=h)}),
+        (study, f"euler dt {h / 2:.3g}", {**pair, **_resolution(0.06, dt=h / 2)}),
+        (
+            study,
+            "adaptive tol 0.0001 um",
+            {**pair, **_resolution(0.06, dt=4 * limit, integrator="adaptive", tolerance=1e-4)},
+        ),
+    ]
+
+
 def bundle_cases(spacings) -> list[tuple[str, str, dict]]:
     ring = {"scene": {"layout": "ring", "n": 4}}
     return [("bundle", f"ds {ds}", {**ring, **_resolution(ds)}) for ds in sorted(spacings)]
 
 
 def run(cfg: dict, t_end: float, every: float):
-    """(dataset, wall seconds) of one in-memory run."""
+    """(dataset, wall seconds, "" or why it stopped) of one in-memory run."""
     full = {**cfg, "t_end": t_end, "output": {"every": every, "progress": False}}
     t0 = time.perf_counter()
-    ds = flagsim.simulate(full)
-    return ds, time.perf_counter() - t0
+    try:
+        ds, stopped = flagsim.simulate(full), ""
+    except BlowupError as e:
+        ds, stopped = None, str(e).split(":")[0].replace("simulation ", "")
+    return ds, time.perf_counter() - t0, stopped
 
 
 def single_outputs(ds) -> dict:
@@ -120,6 +145,7 @@ def bundle_outputs(ds) -> dict:
         "curve": (t, d),
         "t_half_s": first_time(t, d <= 0.5 * d[0]),
         "final_tip_distance_um": float(d[-1]),
+        "first_contact_s": first_time(t, closest_approach(ds) <= 1.01 * CONTACT_UM),
     }
 
 
@@ -145,6 +171,8 @@ def errors(out: dict, ref: dict) -> dict:
 def pareto(rows: list[dict], key: str) -> None:
     """Mark the rows no other row of their study beats in both wall time and ``key``."""
     for r in rows:
+        if key not in r:
+            continue
         r["pareto"] = not any(
             o is not r
             and o["study"] == r["study"]
@@ -163,24 +191,23 @@ def study(cases, t_end: float, every: float, outputs) -> list[dict]:
     for name, label, cfg in cases:
         if repr(cfg) not in done:
             done[repr(cfg)] = run(cfg, t_end, every)
-        ds, wall = done[repr(cfg)]
-        out = outputs(ds)
-        refs.setdefault(name, out)
-        row = {
-            "study": name,
-            "case": label,
-            "eps_um": float(ds.attrs["eps_um"]),
-            "dt_s": float(ds.attrs["dt_s"]),  # adaptive: its longest substep
-            # steps taken (adaptive: substeps, rejected ones included)
-            "steps": int(ds.attrs.get("substeps_accepted", ds.attrs["steps_done"]))
-            + int(ds.attrs.get("substeps_rejected", 0)),
-            "wall_s": wall,
-            "wall_h_per_simulated_s": wall / t_end / 3600,
-            **{k: v for k, v in out.items() if k != "curve"},
-            **errors(out, refs[name]),
-        }
+        ds, wall, stopped = done[repr(cfg)]
+        row = {"study": name, "case": label, "wall_s": wall, "stopped": stopped}
+        if ds is not None:
+            out = outputs(ds)
+            refs.setdefault(name, out)
+            row.update(
+                eps_um=float(ds.attrs["eps_um"]),
+                dt_s=float(ds.attrs["dt_s"]),  # adaptive: its longest substep
+                # steps taken (adaptive: substeps, rejected ones included)
+                steps=int(ds.attrs.get("substeps_accepted", ds.attrs["steps_done"]))
+                + int(ds.attrs.get("substeps_rejected", 0)),
+                wall_h_per_simulated_s=wall / t_end / 3600,
+                **{k: v for k, v in out.items() if k != "curve"},
+                **errors(out, refs[name]),
+            )
         rows.append(row)
-        print(f"{name:16s} {label:32s} {wall:8.1f} s", flush=True)
+        print(f"{name:16s} {label:32s} {wall:8.1f} s {stopped}", flush=True)
     return rows
 
 
@@ -201,6 +228,7 @@ def table(rows: list[dict], cols: list[str]) -> str:
 
 def plot(single: list[dict], bundle: list[dict], path: Path) -> None:
     import matplotlib
+    import matplotlib.ticker
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -212,14 +240,16 @@ def plot(single: list[dict], bundle: list[dict], path: Path) -> None:
     fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 3.8))
     for ax, (rows, key, title) in zip(np.atleast_1d(axes), panels, strict=True):
         for name in dict.fromkeys(r["study"] for r in rows):
-            pts = [r for r in rows if r["study"] == name and r[key] > 0]
+            pts = [r for r in rows if r["study"] == name and r.get(key, 0) > 0]
             if not pts:
                 continue
+            style = "o-" if name.startswith(("ds", "bundle")) else "o"  # a sequence, or cases
             ax.loglog(
-                [r["wall_s"] for r in pts], [r[key] for r in pts], "o-", mfc="none", label=name
+                [r["wall_s"] for r in pts], [r[key] for r in pts], style, mfc="none", label=name
             )
             for r in pts:
                 ax.annotate(r["case"], (r["wall_s"], r[key]), fontsize=5, alpha=0.7)
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         ax.set_xlabel("wall time on this machine (s)")
         ax.set_title(title, fontsize=9)
         ax.legend(fontsize=7)
@@ -231,11 +261,12 @@ def write_markdown(single, bundle, path: Path, command: str) -> None:
     cols_single = [
         "study", "case", "eps_um", "dt_s", "steps", "wall_s", "wall_h_per_simulated_s",
         "flux_um3_s", "flux_rel_error", "tip_radius_um", "tip_height_um",
-        "tip_orbit_error_um", "pareto",
+        "tip_orbit_error_um", "pareto", "stopped",
     ]  # fmt: skip
     cols_bundle = [
-        "case", "eps_um", "dt_s", "steps", "wall_s", "wall_h_per_simulated_s", "t_half_s",
-        "final_tip_distance_um", "curve_error_um", "t_half_error_s", "pareto",
+        "study", "case", "eps_um", "dt_s", "steps", "wall_s", "wall_h_per_simulated_s",
+        "t_half_s", "first_contact_s", "final_tip_distance_um", "curve_error_um",
+        "t_half_error_s", "pareto", "stopped",
     ]  # fmt: skip
     text = [
         "# Convergence and cost (generated)\n",
@@ -251,7 +282,11 @@ def write_markdown(single, bundle, path: Path, command: str) -> None:
             table(single, cols_single),
         ]
     if bundle:
-        text += ["\n## Four flagella on the Fig. 8 ring, 40 ms\n\n", table(bundle, cols_bundle)]
+        text += [
+            "\n## Several flagella: four on the Fig. 8 ring for 40 ms (bundle); two parallel "
+            "ones (Fig. 10, hook a/10) for 0.1 s, through their first contact (contact)\n\n",
+            table(bundle, cols_bundle),
+        ]
     path.write_text("".join(text))
 
 
@@ -260,11 +295,30 @@ def main(argv: list[str] | None = None) -> None:
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     p.add_argument(
-        "--studies", nargs="+", default=["single", "bundle"], choices=["single", "bundle"]
+        "--studies",
+        nargs="+",
+        default=["single", "bundle", "contact"],
+        choices=["single", "bundle", "contact"],
     )
     p.add_argument("--bundle-ds", type=float, nargs="+", default=[0.045, 0.06, 0.09])
     p.add_argument("--out", type=Path, default=Path(__file__).resolve().parents[1] / "docs")
+    p.add_argument(
+        "--replot", action="store_true", help="only redraw the plot from OUT/convergence.csv"
+    )
     args = p.parse_args(argv)
+    table_csv = args.out / "convergence.csv"
+    if args.replot:
+        import pandas as pd
+
+        rows = [
+            {k: v for k, v in r.items() if v == v}  # drop NaN: a column the row lacks
+            for r in pd.read_csv(table_csv, keep_default_na=False, na_values=[""]).to_dict(
+                "records"
+            )
+        ]
+        several = [r for r in rows if r["study"] in ("bundle", "contact")]
+        plot([r for r in rows if r not in several], several, args.out / "convergence.png")
+        return
     for precision in ("float64", "float32"):  # compile (or load the cache) before timing
         run(
             {"discretization": {"ds": 0.1}, "solver": {"dt": 1e-6, "precision": precision}},
@@ -281,6 +335,8 @@ def main(argv: list[str] | None = None) -> None:
         if "bundle" in args.studies
         else []
     )
+    if "contact" in args.studies:
+        bundle += study(contact_cases(), CONTACT_T, BUNDLE_EVERY, bundle_outputs)
     pareto(single, "flux_rel_error")
     pareto(bundle, "curve_error_um")
     command = "python experiments/convergence.py " + " ".join(
@@ -288,6 +344,9 @@ def main(argv: list[str] | None = None) -> None:
     )
     args.out.mkdir(parents=True, exist_ok=True)
     write_markdown(single, bundle, args.out / "convergence.md", command.strip())
+    import pandas as pd
+
+    pd.DataFrame(single + bundle).to_csv(table_csv, index=False)
     plot(single, bundle, args.out / "convergence.png")
     print(f"wrote {args.out / 'convergence.md'} and {args.out / 'convergence.png'}")
 

@@ -1,5 +1,6 @@
 """The solver knows its time-step limit, refuses to pass it, and stops clearly if it blows up."""
 
+import numpy as np
 import pytest
 import xarray as xr
 
@@ -58,3 +59,50 @@ def test_below_the_limit_runs_past_it_blows_up_and_stops_clearly(tmp_path):
     assert "reduce solver.dt" in message
     with xr.open_dataset(out, engine="h5netcdf") as ds:  # the frames up to there are kept
         assert ds.sizes["time"] >= 1 and ds.attrs["complete"] == 0
+        assert ds.attrs["stop_reason"] == "blew up"
+
+
+def test_guard_tells_a_folded_hook_from_a_blow_up_and_names_a_contact(short_rod):
+    """The guard's verdicts on hand-set strains and positions of a real model."""
+    from flagsim.dynamics.rhs import Model
+    from flagsim.dynamics.steppers import euler
+    from flagsim.simulation.guard import BlowupGuard
+    from flagsim.simulation.loop import Simulation
+
+    model = Model(short_rod())
+    sim = Simulation(model, euler, 1e-6, 10, model.initial_state())
+    guard = BlowupGuard(1, max_strain=1.0)
+    model.sigma[:] = 0.0
+    model.sigma[0, 0] = 1.5  # the hook's segment only
+    with pytest.raises(BlowupError, match="rod itself folds"):
+        guard(sim)
+    assert sim.stop_reason == "hook folded"
+    model.sigma[:, 0] = 1.5  # the whole rod: an unstable step
+    with pytest.raises(BlowupError):
+        guard(sim)
+    assert sim.stop_reason == "blew up"
+    model.sigma[:] = 0.0
+    sim.state.X[5] = np.nan
+    model.last_contact_t = sim.t
+    with pytest.raises(BlowupError, match=r"in contact .* solver\.integrator=adaptive"):
+        guard(sim)
+
+
+@pytest.mark.parametrize("factor, bounded", [(0.95, True), (1.3, False)])
+def test_the_enforced_limit_holds_for_a_full_length_flagellum(factor, bounded):
+    """A 9 um flagellum at the quick resolution: just below the enforced limit its strains
+    stay at the 1 % of a spin-up for 3000 steps; 30 % above it (10 % past the fitted edge of
+    a short rod) the unstable mode grows to strains past 0.1, the "bounded garbage" the
+    safety factor is there for."""
+    from flagsim.dynamics.rhs import Model
+    from flagsim.dynamics.steppers import euler
+
+    cfg = {"discretization": {"ds": 0.1, "eps_over_ds": 2.5}}
+    model = Model(build_scene_from(to_config(cfg)))
+    dt = factor * euler_limit(model.scene)[0]
+    state, worst = model.initial_state(), 0.0
+    for i in range(3000):
+        state = euler(model, state, i * dt, dt)
+        worst = max(worst, float(np.abs(model.sigma).max()))
+    worst = worst if np.isfinite(state.X).all() else np.inf
+    assert (worst < 0.1) == bounded, worst

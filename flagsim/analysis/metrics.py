@@ -89,6 +89,8 @@ def summary(ds: xr.Dataset, meet: float = MEET_UM, bundle: float = BUNDLE_UM) ->
     row = {
         "t_end_s": float(t[-1]),
         "complete": int(ds.attrs.get("complete", 1)),
+        # why an incomplete run stopped: "hook folded" (Fig. 10's buckling) or "blew up"
+        "stop_reason": str(ds.attrs.get("stop_reason", "")),
         "mean_flux_um3_s": float(ds.flux.values[late].mean()),
         "mean_bend_energy": float(ds.energy.sel(kind="bend").values[late].mean()),
         "mean_twist_energy": float(ds.energy.sel(kind="twist").values[late].mean()),

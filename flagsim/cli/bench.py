@@ -317,9 +317,19 @@ def _holds(cfg: dict, integrator: str, dt: float, steps: int) -> bool:
     state = model.initial_state()
     for i in range(steps):
         state = stepper(model, state, i * dt, dt)
-        if i % 50 == 0 and not (np.isfinite(state.X).all() and np.abs(model.sigma).max() < 0.5):
+        if i % 50 == 0 and not _bounded(state, model):
             return False
-    return bool(np.isfinite(state.X).all() and np.abs(model.sigma).max() < 0.5)
+    return _bounded(state, model)
+
+
+def _bounded(state, model) -> bool:
+    """Finite, with shear/stretch strains below 0.1.  A stable spin-up stays near 0.01; just
+    past the edge the unstable mode saturates at strains of ~0.4 rather than diverging, so
+    a looser bound (or the guard's 1) would call that garbage stable."""
+    return bool(np.isfinite(state.X).all() and np.abs(model.sigma).max() < STRAIN_BOUND)
+
+
+STRAIN_BOUND = 0.1
 
 
 def _adaptive_substep(cfg: dict, first: float, steps: int, tolerance: float = 1e-4) -> float:
@@ -402,8 +412,8 @@ def plot_stability(rows: list[dict], path: str) -> None:
         if key in rows[0]:
             ax.loglog(est, [r[key] for r in rows], marker, mfc="none", label=label)
     span = np.array([est.min() / 2, est.max() * 2])
-    ax.loglog(span, span, "k-", lw=0.8, label="estimate (refused above)")
-    ax.set_xlabel("estimated limit 27 mu eps^2/b, 4.3 mu eps^4/a (s)")
+    ax.loglog(span, span, "k-", lw=0.8, label="enforced limit (refused above)")
+    ax.set_xlabel("enforced limit 0.85 min(27 mu eps^2/b, 4.3 mu eps^4/a) (s)")
     ax.set_ylabel("measured (s)")
     ax.legend(fontsize=7)
     fig.tight_layout()

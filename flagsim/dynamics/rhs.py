@@ -87,6 +87,7 @@ class Model:
         self.sigma = np.zeros((nseg, 3))
         self.omega0 = scene.omega0.copy()
         self.contact_pairs = 0
+        self.last_contact_t = None  # s: the last time two flagella were within D_m
         self._uw = np.empty((6, n), self._dtype)
         self._u_tracers = np.empty((3, scene.tracers0.shape[0]), self._dtype)
         self._slip = 1.0 / (scene.fluid.drag * scene.ds_node)[:, None]
@@ -125,6 +126,8 @@ class Model:
             self.contact_pairs = add_repulsion(
                 X, sc.owner, sc.ds_node, sc.contact.distance, sc.contact.stiffness, self.g
             )
+            if self.contact_pairs:
+                self.last_contact_t = t
         else:
             self.contact_pairs = 0
         if self._silent.size:

@@ -10,9 +10,12 @@ eps the blob, b the largest shear/stretch modulus and a the largest bend/twist m
     motor node whose reaction the tether absorbs (tether_reaction_on_fluid = false):
                     dt < 4 pi mu eps ds / b   (node 1's pull is not balanced in the fluid)
 
-Measured edges (2000 steps of a spinning-up 3 um flagellum, paper moduli): ds, eps ->
-dt_max: 0.1, 0.35 -> 4.2e-6 s; 0.1, 0.175 -> 0.97e-6; 0.1, 0.7 -> 1.9e-5; 0.06, 0.21 ->
-1.45e-6; 0.05, 0.35 -> 4.1e-6; 0.03, 0.105 -> 1.5e-7 (the paper's 1.25e-7 s is just below).
+The coefficients fit the edges of a spinning-up 3 um flagellum over 2000 steps (within 10 %
+over ds, eps and the moduli: `flagsim-bench stability`, docs/stability.md).  A 9 um
+flagellum's edge is 0.90-0.94 of that fit (at ds = 0.06 um, 0.94 of it saturates at strains
+of 0.4 within 1000 steps: bounded garbage, not a blow-up), so the limit enforced is
+SAFETY = 0.85 of the fit.  At the paper's resolution that is 1.27e-7 s: its 1.25e-7 s is
+just below.
 """
 
 from __future__ import annotations
@@ -23,9 +26,11 @@ import numpy as np
 
 from flagsim.model.scene import Scene
 
+SAFETY = 0.85
+
 
 def euler_limit(scene: Scene) -> tuple[float, str]:
-    """The estimated largest stable forward-Euler step (s) and the mode that sets it."""
+    """The largest forward-Euler step (s) flagsim allows, and the mode that sets it."""
     mu, eps = scene.fluid.viscosity, scene.eps
     b = float(np.max(scene.b))
     a = float(np.max(scene.a))
@@ -39,4 +44,4 @@ def euler_limit(scene: Scene) -> tuple[float, str]:
     if any(absorbed):
         limits["unbalanced motor node"] = 4.0 * math.pi * mu * eps * float(scene.ds.min()) / b
     mode = min(limits, key=limits.get)
-    return limits[mode], mode
+    return SAFETY * limits[mode], mode

@@ -34,6 +34,14 @@ class BlowupGuard:
                 f"The time step dt = {sim.dt:.3g} s is probably past the explicit stability "
                 "limit: reduce solver.dt (for example halve it) or enlarge the blob."
             )
+            touched = model.last_contact_t
+            if touched is not None and sim.t - touched <= 100 * self.every * sim.dt:
+                advice += (
+                    f"  The flagella were in contact (t = {touched:.6g} s): the repulsion "
+                    "stiffens the system beyond the estimated limit, which covers the rods "
+                    "only (docs/stability.md); halve solver.dt or use "
+                    "solver.integrator=adaptive, which finds the smaller step by itself."
+                )
         else:
             node = int(sc.seg[np.flatnonzero(bad_s)[0]])
             what = f"shear/stretch strain {strain[bad_s][0]:.3g} > {self.max_strain}"
@@ -44,7 +52,20 @@ class BlowupGuard:
                 "the hook, or raise solver.max_strain."
             )
         f = int(np.searchsorted(sc.offsets, node, side="right") - 1)
+        # a fold of the hook alone (an unstable step strains the whole rod at once)
+        bad_nodes = sc.seg[np.flatnonzero(bad_s)] - sc.offsets[f]
+        on_hook = not bad_x.any() and bool(
+            np.all((0 <= bad_nodes) & (bad_nodes < _hook_nodes(sc, f)))
+        )
+        # recorded in the result (run_status), so a sweep table can tell the two apart
+        sim.stop_reason = "hook folded" if on_hook else "blew up"
         raise BlowupError(
             f"simulation blew up at t = {sim.t:.6g} s (step {sim.step}): {what} on flagellum "
             f"{f}, node {node - sc.offsets[f]}.  {advice}  Frames up to here are kept."
         )
+
+
+def _hook_nodes(scene, f: int) -> int:
+    """Nodes of flagellum f from the motor to the hook's end."""
+    s = scene.s[scene.offsets[f] : scene.offsets[f + 1]]
+    return int(np.count_nonzero(s <= scene.flagella[f].hook_length + 1e-9)) + 1

@@ -11,7 +11,7 @@ from collections.abc import Sequence
 from typing import Protocol
 
 from flagsim.dynamics.rhs import Model, State
-from flagsim.dynamics.steppers import Stepper
+from flagsim.dynamics.steppers import BlowupError, Stepper
 
 
 class Callback(Protocol):
@@ -48,6 +48,8 @@ class Simulation:
         self.step = step0
         self.state = state
         self.callbacks = list(callbacks)
+        # why the run stopped early ("hook folded", "blew up"); set by whoever stops it
+        self.stop_reason = ""
 
     @property
     def t(self) -> float:
@@ -66,6 +68,9 @@ class Simulation:
                 self.state = self.stepper(self.model, self.state, self.t, self.dt)
                 self.step += 1
                 self._notify()
+        except BlowupError:
+            self.stop_reason = self.stop_reason or "blew up"
+            raise
         finally:
             for cb in self.callbacks:
                 finish = getattr(cb, "finish", None)

@@ -125,7 +125,10 @@ class NetCDFWriter:
                 f.variables["time"][n0:] = [t for t, _ in self._pending]
                 for name in self._pending[0][1]:
                     f.variables[name][n0:, ...] = np.stack([fr[name] for _, fr in self._pending])
-            f.attrs.update(status or run_status(sim))
+            status = status or run_status(sim)
+            if "stop_reason" not in status and "stop_reason" in f.attrs:
+                del f.attrs["stop_reason"]  # a resumed run is no longer stopped
+            f.attrs.update(status)
         if self.checkpoint is not None and self._pending:
             save_checkpoint(self.checkpoint, sim, self._pending[-1][0])
         self._pending = []
@@ -163,6 +166,8 @@ def run_status(sim) -> dict:
     for key in ("accepted", "rejected"):
         if hasattr(sim.stepper, key):
             status[f"substeps_{key}"] = getattr(sim.stepper, key)
+    if sim.stop_reason:
+        status["stop_reason"] = sim.stop_reason
     return status
 
 
