@@ -63,13 +63,12 @@ def simulate(
     scene = build_scene_from(config)
     dt = config.solver.dt
     solver = config.solver
+    first_step = dt
     if solver.integrator == "adaptive":  # dt is its longest substep; it finds the limit itself
-        stepper = make_stepper(
-            "adaptive", scene.eps, solver.tolerance, min(dt, euler_limit(scene)[0])
-        )
+        first_step = min(dt, euler_limit(scene)[0])
     else:
         check_time_step(dt, scene, solver.allow_unstable)
-        stepper = make_stepper(solver.integrator, scene.eps, solver.tolerance, dt)
+    stepper = make_stepper(solver.integrator, scene.eps, solver.tolerance, first_step)
     model = Model(scene, solver.precision)
     n_steps = round(config.t_end / dt)
     every = steps_between(config.output.every, dt)

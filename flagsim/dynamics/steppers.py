@@ -66,7 +66,8 @@ class Adaptive:
 
     ``h`` (s) is the substep the next call starts with; it is saved in checkpoints so that a
     resumed run repeats the uninterrupted one.  A substep pushed below 1e-4 of the first one
-    stops the run (:class:`BlowupError`) rather than crawl.
+    stops the run (:class:`BlowupError`) rather than crawl.  ``accepted`` and ``rejected``
+    count the substeps since this process started (a resumed run counts afresh).
     """
 
     def __init__(self, tolerance: float, first_step: float, eps: float):
