@@ -127,3 +127,9 @@ def build_scene(
         contact=contact or Contact(),
         tracers0=np.zeros((0, 3)) if tracers is None else np.asarray(tracers, float).reshape(-1, 3),
     )
+
+
+def hook_segments(scene: Scene, f: int) -> int:
+    """Segments of flagellum ``f`` whose midpoint lies on its hook."""
+    s = scene.s[scene.offsets[f] : scene.offsets[f + 1]]
+    return int(np.count_nonzero(0.5 * (s[:-1] + s[1:]) < scene.flagella[f].hook_length))

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from flagsim.hydro import Disk, disk_flux, disk_quadrature
-from flagsim.model.scene import Scene
+from flagsim.model.scene import Scene, hook_segments
 
 ENERGY_KINDS = ("bend", "twist", "shear", "stretch")
 
@@ -150,17 +150,8 @@ class FrameSpec:
             "flux_disk_normal": list(self.disk.normal),
             "flux_disk_radius_um": self.disk.radius,
             "n_points": np.diff(self.scene.offsets).tolist(),
-            "n_hook_segments": self._hook_segments(),
+            "n_hook_segments": [hook_segments(self.scene, f) for f in range(self.scene.n_flagella)],
         }
-
-    def _hook_segments(self) -> list[int]:
-        """Segments of each flagellum whose midpoint lies on its hook."""
-        sc = self.scene
-        out = []
-        for f, fl in enumerate(sc.flagella):
-            s = sc.s[sc.offsets[f] : sc.offsets[f + 1]]
-            out.append(int(np.count_nonzero(0.5 * (s[:-1] + s[1:]) < fl.hook_length)))
-        return out
 
 
 def _padding(offsets: np.ndarray, width: int) -> np.ndarray:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from flagsim.dynamics.steppers import BlowupError
+from flagsim.model.scene import hook_segments
 
 __all__ = ["BlowupError", "BlowupGuard"]
 
@@ -55,7 +56,7 @@ class BlowupGuard:
         # a fold of the hook alone (an unstable step strains the whole rod at once)
         bad_nodes = sc.seg[np.flatnonzero(bad_s)] - sc.offsets[f]
         on_hook = not bad_x.any() and bool(
-            np.all((0 <= bad_nodes) & (bad_nodes < _hook_nodes(sc, f)))
+            np.all((0 <= bad_nodes) & (bad_nodes <= hook_segments(sc, f)))
         )
         # recorded in the result (run_status), so a sweep table can tell the two apart
         sim.stop_reason = "hook folded" if on_hook else "blew up"
@@ -63,9 +64,3 @@ class BlowupGuard:
             f"simulation blew up at t = {sim.t:.6g} s (step {sim.step}): {what} on flagellum "
             f"{f}, node {node - sc.offsets[f]}.  {advice}  Frames up to here are kept."
         )
-
-
-def _hook_nodes(scene, f: int) -> int:
-    """Nodes of flagellum f from the motor to the hook's end."""
-    s = scene.s[scene.offsets[f] : scene.offsets[f + 1]]
-    return int(np.count_nonzero(s <= scene.flagella[f].hook_length + 1e-9)) + 1
