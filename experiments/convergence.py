@@ -33,6 +33,7 @@ from datetime import date
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
 import flagsim
 from flagsim.analysis.metrics import closest_approach, first_time, tip_distances
@@ -308,8 +309,6 @@ def main(argv: list[str] | None = None) -> None:
     args = p.parse_args(argv)
     table_csv = args.out / "convergence.csv"
     if args.replot:
-        import pandas as pd
-
         rows = [
             {k: v for k, v in r.items() if v == v}  # drop NaN: a column the row lacks
             for r in pd.read_csv(table_csv, keep_default_na=False, na_values=[""]).to_dict(
@@ -344,8 +343,6 @@ def main(argv: list[str] | None = None) -> None:
     )
     args.out.mkdir(parents=True, exist_ok=True)
     write_markdown(single, bundle, args.out / "convergence.md", command.strip())
-    import pandas as pd
-
     pd.DataFrame(single + bundle).to_csv(table_csv, index=False)
     plot(single, bundle, args.out / "convergence.png")
     print(f"wrote {args.out / 'convergence.md'} and {args.out / 'convergence.png'}")

@@ -12,10 +12,10 @@ eps the blob, b the largest shear/stretch modulus and a the largest bend/twist m
 
 The coefficients fit the edges of a spinning-up 3 um flagellum over 2000 steps (within 10 %
 over ds, eps and the moduli: `flagsim-bench stability`, docs/stability.md).  A 9 um
-flagellum's edge is 0.90-0.94 of that fit (at ds = 0.06 um, 0.94 of it saturates at strains
-of 0.4 within 1000 steps: bounded garbage, not a blow-up), so the limit enforced is
-SAFETY = 0.85 of the fit.  At the paper's resolution that is 1.27e-7 s: its 1.25e-7 s is
-just below.
+flagellum's edge is lower: at ds = 0.06 um, 0.94 of the fit gives bounded garbage, not a
+blow-up (docs/stability.md), so the limit enforced is SAFETY = 0.85 of the fit; a 9 um
+flagellum holds at 0.95 of that and not at 1.3 (tests/test_stability.py).  At the paper's
+resolution that is 1.27e-7 s: its 1.25e-7 s is just below.
 """
 
 from __future__ import annotations
