@@ -1,5 +1,6 @@
 """Results on disk: a killed job keeps its frames and resumes to the same answer."""
 
+import hashlib
 import signal
 import subprocess
 import sys
@@ -37,8 +38,8 @@ def test_killed_job_keeps_its_frames_and_resumes_to_the_same_answer(tmp_path):
             with xr.open_dataset(result, engine="h5netcdf") as ds:
                 if ds.sizes["time"] >= 6:
                     break
-        except (OSError, KeyError, ValueError, RuntimeError):
-            continue  # caught mid-batch: the writer has the file open (h5py's RuntimeError)
+        except OSError:
+            continue  # not written yet
     p.send_signal(signal.SIGKILL)
     p.wait()
     with xr.open_dataset(result, engine="h5netcdf") as ds:
@@ -58,6 +59,44 @@ def test_killed_job_keeps_its_frames_and_resumes_to_the_same_answer(tmp_path):
         np.testing.assert_array_equal(a.time.values, b.time.values)
         np.testing.assert_array_equal(a.X.values, b.X.values)
         np.testing.assert_array_equal(a.flux.values, b.flux.values)
+
+
+# Kill the job from inside its third batch write, after HDF5 has flushed the resized file.
+KILL_IN_BATCH = """
+import hashlib, os, signal, sys
+import h5netcdf.core
+import flagsim
+
+path, calls, resize = sys.argv[1], [], h5netcdf.core.Group.resize_dimension
+
+def resize_then_die(self, name, size):
+    calls.append(name)
+    if len(calls) == 3:
+        print(hashlib.sha1(open(path, "rb").read()).hexdigest(), flush=True)
+    resize(self, name, size)
+    if len(calls) == 3:
+        self._root._h5file.flush()
+        os.kill(os.getpid(), signal.SIGKILL)
+
+h5netcdf.core.Group.resize_dimension = resize_then_die
+flagsim.simulate({
+    "t_end": 2e-3, "discretization": {"ds": 0.1}, "solver": {"dt": 1e-6},
+    "flagellum": {"filament": {"length": 2.94}}, "output": {"every": 1e-4, "flush_every": 2},
+}, output=path)
+"""
+
+
+def test_a_kill_inside_a_batch_write_leaves_the_previous_batch_intact(tmp_path):
+    result = tmp_path / "result.h5"
+    p = subprocess.run(
+        [sys.executable, "-c", KILL_IN_BATCH, str(result)], capture_output=True, text=True
+    )
+    assert p.returncode == -signal.SIGKILL, p.stderr
+    before = p.stdout.split()[-1]  # the file's hash as the killed batch began
+    assert hashlib.sha1(result.read_bytes()).hexdigest() == before
+    with xr.open_dataset(result, engine="h5netcdf") as ds:
+        assert ds.sizes["time"] == 4 and ds.attrs["complete"] == 0  # two whole batches
+        assert np.isfinite(ds.X.values).all()
 
 
 def test_result_file_is_self_describing(tmp_path):

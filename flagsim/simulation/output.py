@@ -7,6 +7,8 @@ readable file with every flushed frame.  :class:`MemoryWriter` keeps frames in m
 
 from __future__ import annotations
 
+import shutil
+from contextlib import contextmanager
 from pathlib import Path
 
 import h5netcdf
@@ -19,10 +21,23 @@ from flagsim.simulation.diagnostics import FrameSpec
 TIME_ATTRS = {"units": "s", "long_name": "simulated time"}
 
 
-def _open(path: Path, mode: str):
+@contextmanager
+def _update(path: Path, create: bool = False):
+    """An open ``h5netcdf.File`` on a copy of ``path`` that replaces ``path`` on success.
+
+    HDF5 rewrites metadata in place, so a process killed inside a write leaves a file that
+    cannot be opened; writing a copy and renaming it over ``path`` (atomic on POSIX) means a
+    kill at any moment leaves the previous batch's file whole.  The copy costs a file's worth
+    of disk traffic per batch, small beside the steps between batches.
+    """
+    tmp = path.with_name(path.name + ".tmp")
+    if not create:
+        shutil.copyfile(path, tmp)
     # No HDF5 file locking: someone reading the result while the run goes must not make
-    # the next batch's append fail (the writer is the only writer).
-    return h5netcdf.File(path, mode, locking=False)
+    # the writer fail (the writer is the only writer, and writes a private copy).
+    with h5netcdf.File(tmp, "w" if create else "a", locking=False) as f:
+        yield f
+    tmp.replace(path)
 
 
 class MemoryWriter:
@@ -58,10 +73,11 @@ class MemoryWriter:
 class NetCDFWriter:
     """Append every ``every``-th frame to ``path``, in batches of ``flush_every`` frames.
 
-    Between batches the file is closed, so a killed run leaves a readable file holding every
-    frame of the batches written so far.  With ``checkpoint`` the state is saved there
-    after each batch, so :func:`resume_point` can continue the run from the last frame
-    on file.  ``resume_from`` (s): reopen an existing file, drop its frames from that time on
+    Each batch is written to a copy that then replaces the file, so a run killed at any
+    moment leaves a readable file holding every frame of the batches written so far.  With
+    ``checkpoint`` the state is saved there after each batch, so a resumed run continues
+    from the last frame on file.  ``resume_from`` (s): reopen an existing file, drop its
+    frames from that time on
     (they are recomputed) and append after them.
     """
 
@@ -83,11 +99,11 @@ class NetCDFWriter:
         self._pending: list[tuple[float, dict[str, np.ndarray]]] = []
         if resume_from is None:
             self.path.parent.mkdir(parents=True, exist_ok=True)
-            with _open(self.path, "w") as f:
+            with _update(self.path, create=True) as f:
                 self._create(f, attrs)
             self._n = 0
         else:
-            with _open(self.path, "a") as f:
+            with _update(self.path) as f:
                 time = f.variables["time"][:]
                 self._n = int(np.searchsorted(time, resume_from - 1e-12))
                 f.resize_dimension("time", self._n)
@@ -118,7 +134,7 @@ class NetCDFWriter:
 
     def flush(self, sim, status: dict | None = None) -> None:
         """Write the pending frames (and ``status`` attributes), then the checkpoint."""
-        with _open(self.path, "a") as f:
+        with _update(self.path) as f:
             if self._pending:
                 n0, self._n = self._n, self._n + len(self._pending)
                 f.resize_dimension("time", self._n)
