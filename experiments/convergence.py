@@ -258,7 +258,7 @@ def plot(single: list[dict], bundle: list[dict], path: Path) -> None:
     fig.savefig(path, dpi=130)
 
 
-def write_markdown(single, bundle, path: Path, command: str) -> None:
+def write_markdown(single, bundle, path: Path) -> None:
     cols_single = [
         "study", "case", "eps_um", "dt_s", "steps", "wall_s", "wall_h_per_simulated_s",
         "flux_um3_s", "flux_rel_error", "tip_radius_um", "tip_height_um",
@@ -269,10 +269,12 @@ def write_markdown(single, bundle, path: Path, command: str) -> None:
         "t_half_s", "first_contact_s", "final_tip_distance_um", "curve_error_um",
         "t_half_error_s", "pareto", "stopped",
     ]  # fmt: skip
+    commands = dict.fromkeys(r["command"] for r in single + bundle)
     text = [
         "# Convergence and cost (generated)\n",
-        f"Regenerate with `{command}` ({date.today()}, {platform.machine()}, "
-        f"{os.cpu_count()} cpus, flagsim {flagsim.__version__}). Errors are against the "
+        f"Regenerate with {' then '.join(f'`{c}`' for c in commands)} ({platform.machine()}, "
+        f"{os.cpu_count()} cpus, flagsim {flagsim.__version__}; each row's command and date "
+        "are in convergence.csv). Errors are against the "
         "first (finest) row of each study; **pareto** marks the runs no other run of the "
         "study beats in both wall time and flux error (bundle: curve error). "
         "Interpretation: docs/accuracy.md.\n",
@@ -289,6 +291,19 @@ def write_markdown(single, bundle, path: Path, command: str) -> None:
             table(bundle, cols_bundle),
         ]
     path.write_text("".join(text))
+
+
+def _group(study: str) -> str:
+    """The --studies name that makes rows of ``study``."""
+    return study if study in ("bundle", "contact") else "single"
+
+
+def read_rows(path: Path) -> list[dict]:
+    """The rows of a convergence.csv, without the columns a row lacks (NaN)."""
+    table = pd.read_csv(path, keep_default_na=False, na_values=[""])
+    if "command" not in table:  # written before rows recorded their command and date
+        table["command"], table["date"] = "python experiments/convergence.py", "2026-12-13"
+    return [{k: v for k, v in r.items() if v == v} for r in table.to_dict("records")]
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -309,12 +324,7 @@ def main(argv: list[str] | None = None) -> None:
     args = p.parse_args(argv)
     table_csv = args.out / "convergence.csv"
     if args.replot:
-        rows = [
-            {k: v for k, v in r.items() if v == v}  # drop NaN: a column the row lacks
-            for r in pd.read_csv(table_csv, keep_default_na=False, na_values=[""]).to_dict(
-                "records"
-            )
-        ]
+        rows = read_rows(table_csv)
         several = [r for r in rows if r["study"] in ("bundle", "contact")]
         plot([r for r in rows if r not in several], several, args.out / "convergence.png")
         return
@@ -341,8 +351,15 @@ def main(argv: list[str] | None = None) -> None:
     command = "python experiments/convergence.py " + " ".join(
         argv if argv is not None else sys.argv[1:]
     )
+    for r in single + bundle:
+        r.update(command=command.strip(), date=str(date.today()))
+    if table_csv.exists():  # the studies not rerun keep their rows
+        kept = [r for r in read_rows(table_csv) if _group(r["study"]) not in args.studies]
+        single += [r for r in kept if _group(r["study"]) == "single"]
+        bundle = [r for r in kept if _group(r["study"]) != "single"] + bundle
+        bundle.sort(key=lambda r: _group(r["study"]) == "contact")
     args.out.mkdir(parents=True, exist_ok=True)
-    write_markdown(single, bundle, args.out / "convergence.md", command.strip())
+    write_markdown(single, bundle, args.out / "convergence.md")
     pd.DataFrame(single + bundle).to_csv(table_csv, index=False)
     plot(single, bundle, args.out / "convergence.png")
     print(f"wrote {args.out / 'convergence.md'} and {args.out / 'convergence.png'}")

@@ -1,9 +1,12 @@
 """At the extremes a run either gives sensible output or stops with a clear error."""
 
+import math
+
 import numpy as np
 import pytest
 
 import flagsim
+from flagsim.analysis.metrics import hook_angle_deg
 from flagsim.config.build import ConfigError
 from flagsim.simulation.guard import BlowupError
 
@@ -77,3 +80,49 @@ def test_float32_kernel_tracks_float64():
     assert float(np.abs(a.X - b.X).max()) < 1e-4  # um, after 10 ms
     np.testing.assert_allclose(b.flux.values[1:], a.flux.values[1:], rtol=1e-3)
     np.testing.assert_allclose(b.energy.values, a.energy.values, rtol=1e-3, atol=1e-9)
+
+
+def greenhill_torque(bend: float, length: float) -> float:
+    """Torque (g um^2/s^2) past which a twisted straight rod of bending modulus ``bend``
+    (g um^3/s^2) and ``length`` (um) with pinned ends buckles (Greenhill): 2 pi A / L."""
+    return 2 * math.pi * bend / length
+
+
+HOOK = 0.4  # um: four segments at ds = 0.1 um
+FILAMENT_BEND = 0.0035  # a, Table II
+
+
+def test_a_long_soft_hook_buckles_past_greenhills_torque():
+    """Fig. 10's corner: a hook too long and too soft buckles.  Greenhill's torque decides
+    which: below it the hook stays straight and passes the motor's torque to the filament;
+    past it the hook buckles, bends over and passes no more than about that torque to the
+    filament.  The buckled run goes on to its end: buckling, not a crash.
+
+    A 3 um flagellum at 300 Hz on a 0.4 um hook, a/10 and a/40, its motor anchored outside
+    the fluid (so the hook carries the filament's whole drag torque, ~3.5e3 pN nm)."""
+    cfg = {
+        "t_end": 0.04,
+        "discretization": {"ds": 0.1, "eps_over_ds": 2.5},
+        "solver": {"dt": 3e-7},
+        "output": {"every": 1e-3},
+        "motor": {"rate": 300.0, "tether_reaction_on_fluid": False},
+    }
+    long_hooks = {
+        ratio: flagsim.simulate(
+            {**cfg, "flagellum": {**L3, "hook": {"length": HOOK, "bend_ratio": ratio}}}
+        )
+        for ratio in (0.1, 0.025)
+    }
+    late = {r: ds.time.values >= 0.02 for r, ds in long_hooks.items()}
+    torque = {r: float(ds.motor_torque.values[late[r], 0].mean()) for r, ds in long_hooks.items()}
+    for ds in long_hooks.values():
+        assert ds.attrs["complete"] == 1
+        sensible(ds)
+    stiff, soft = (greenhill_torque(r * FILAMENT_BEND, HOOK) for r in (0.1, 0.025))
+    # the stiff hook: below its critical torque, and straight
+    assert torque[0.1] < stiff
+    assert hook_angle_deg(long_hooks[0.1]).max() < 15.0
+    # the same drive is past the soft hook's critical torque: it buckles
+    assert soft < torque[0.1]
+    assert torque[0.025] < 1.2 * soft
+    assert hook_angle_deg(long_hooks[0.025]).max() > 20.0

@@ -2,6 +2,7 @@
 
 import itertools
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -9,7 +10,9 @@ import pytest
 import flagsim
 from flagsim.dynamics.rhs import Model
 from flagsim.dynamics.steppers import euler
+from flagsim.hydro import Disk
 from flagsim.model.motor import Motor
+from flagsim.simulation.diagnostics import FrameSpec
 
 from .conftest import COARSE, straight
 
@@ -73,7 +76,8 @@ def test_right_handed_flagellum_turned_cw_also_pumps_away():
 
 
 def test_twirling_straight_rod_feels_the_line_rotational_drag(short_rod):
-    """Steady twirling: torque per length on the fluid = zeta_r omega, zeta_r = 2 pi mu eps^2."""
+    """Steady twirling: torque per length on the fluid = zeta_r omega, zeta_r = 2 pi mu eps^2,
+    and the recorded motor torque is the drag of the whole rod, zeta_r omega L."""
     scene = straight(short_rod(motor=Motor(rate=100.0, tether_reaction_on_fluid=False)))
     model = Model(scene)
     state = model.initial_state()
@@ -90,3 +94,10 @@ def test_twirling_straight_rod_feels_the_line_rotational_drag(short_rod):
     middle = (s > 0.4 * s[-1]) & (s < 0.6 * s[-1])
     density = model.m[middle, 2] / scene.ds_node[middle]
     assert np.mean(density) == pytest.approx(zeta_r * omega, rel=0.03)
+    sim = SimpleNamespace(model=model, state=state, t=15_000 * dt)
+    torque = FrameSpec(scene, Disk((0.0, 0.0, 1.0), (0.0, 0.0, 1.0), 1.0)).frame(sim)
+    # the motor balances the drag of the whole rod (its node puts nothing into the fluid)...
+    assert torque["motor_torque"][0] == pytest.approx(model.m[1:, 2].sum(), rel=1e-3)
+    # ...which is the line drag zeta_r omega L plus the ends' extra (a regularized line's
+    # ends turn less fluid with them than its middle does)
+    assert 1.0 < torque["motor_torque"][0] / (zeta_r * omega * s[-1]) < 1.25

@@ -86,9 +86,10 @@ def test_a_job_that_blows_up_does_not_stop_the_sweep(tmp_path):
     assert table.complete.tolist() == [1, 0]  # the unstable one stopped, the other finished
 
 
-@pytest.mark.parametrize(
-    "name", ["fig4a", "fig4b", "fig5", "fig7", "fig8", "fig10", "fig11", "fig12", "fig13"]
-)
+EXPERIMENTS = sorted(p.stem for p in (Path(__file__).parents[1] / "experiments").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("name", EXPERIMENTS)
 def test_every_experiment_composes(name, tmp_path):
     p = subprocess.run(
         [sys.executable, "-m", "flagsim.cli.main", f"experiment={name}", "--cfg", "job"],

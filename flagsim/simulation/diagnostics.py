@@ -30,6 +30,8 @@ class FrameSpec:
         seg_offsets = scene.offsets - np.arange(scene.n_flagella + 1)
         self._segs = _padding(seg_offsets, self.n_points - 1)
         self._tips = scene.offsets[1:] - 1
+        self._first_segs = seg_offsets[:-1]
+        self._has_motor = np.array([fl.motor is not None for fl in scene.flagella])
         self.has_polymorph = any(fl.polymorph is not None for fl in scene.flagella)
         self.n_tracers = scene.tracers0.shape[0]
 
@@ -71,6 +73,16 @@ class FrameSpec:
                 ("flagellum",),
                 "f8",
                 {"units": "Hz", "long_name": "motor rate (> 0 counterclockwise)"},
+            ),
+            "motor_torque": (
+                ("flagellum",),
+                "f8",
+                {
+                    "units": "g um2 s-2",
+                    "long_name": "torque the motor delivers about its axis, "
+                    "-a3 (omega3 - omega3_rest) of the hook's first segment (> 0 turning "
+                    "counterclockwise; 1 g um2 s-2 = 1e6 pN nm)",
+                },
             ),
             "energy": (
                 ("kind",),
@@ -123,6 +135,7 @@ class FrameSpec:
         model, state = sim.model, sim.state
         sc = self.scene
         e = model.energy(state, sim.t)  # leaves this state's loads and strains in the model
+        j = self._first_segs
         flux = disk_flux(
             self.disk, state.X, model.g, model.m, sc.eps, sc.fluid.viscosity, quadrature=self._quad
         )
@@ -132,6 +145,9 @@ class FrameSpec:
             "torsion": _pad(model.omega[:, 2], self._segs),
             "motor_rate": np.array(
                 [fl.motor.rate_at(sim.t) if fl.motor else 0.0 for fl in sc.flagella]
+            ),
+            "motor_torque": np.where(
+                self._has_motor, sc.a[j, 2] * (model.omega0[j, 2] - model.omega[j, 2]), np.nan
             ),
             "energy": e.sum(axis=0),
             "flux": np.array(flux),
