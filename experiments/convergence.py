@@ -5,7 +5,8 @@
 
 runs the studies below, measures each run's wall time, compares each output with the
 finest run of its study and writes the Pareto table (docs/convergence.md) and plot
-(docs/convergence.png).
+(docs/convergence.png).  A run of some ``--studies`` keeps the other studies' rows from the
+previous docs/convergence.csv; each row records the command that made it.
 
 * ``ds, eps tied``: one normal flagellum at 100 Hz (L = 9 um), ds = 0.03 ... 0.09 um with
   eps = 3.5 ds as in the paper, dt at 2/3 of the estimated stability limit;
@@ -13,12 +14,12 @@ finest run of its study and writes the Pareto table (docs/convergence.md) and pl
 * ``dt, integrator``: ds = 0.06 um, Euler and Heun at fractions of the limit, the adaptive
   stepper at three tolerances, float32 sums; reference Heun at 1/8 of the limit;
 * ``bundle``: four flagella on the Fig. 8 ring, ds tied as in the first study (the finest
-  bundle run, ds = 0.03 um, takes ~50 min here and is left out by default).
+  bundle run, ds = 0.03 um, takes ~55 min here and is left out by default).
 
 Outputs of the single flagellum: mean flux over the last motor period of a 20 ms run, and
 the tip orbit (mean radius and height of the tip over that period); of the bundle: the mean
-tip-to-tip distance over 40 ms (error: its largest deviation) and the time it first falls
-to half its start.
+tip-to-tip distance over 40 ms (``--bundle-t``; error: its largest deviation) and the time
+it first falls to half its start.
 """
 
 from __future__ import annotations
@@ -258,7 +259,7 @@ def plot(single: list[dict], bundle: list[dict], path: Path) -> None:
     fig.savefig(path, dpi=130)
 
 
-def write_markdown(single, bundle, path: Path) -> None:
+def write_markdown(single, bundle, path: Path, bundle_t: float = BUNDLE_T) -> None:
     cols_single = [
         "study", "case", "eps_um", "dt_s", "steps", "wall_s", "wall_h_per_simulated_s",
         "flux_um3_s", "flux_rel_error", "tip_radius_um", "tip_height_um",
@@ -286,8 +287,9 @@ def write_markdown(single, bundle, path: Path) -> None:
         ]
     if bundle:
         text += [
-            "\n## Several flagella: four on the Fig. 8 ring for 40 ms (bundle); two parallel "
-            "ones (Fig. 10, hook a/10) for 0.1 s, through their first contact (contact)\n\n",
+            f"\n## Several flagella: four on the Fig. 8 ring for {bundle_t * 1e3:g} ms (bundle); "
+            "two parallel ones (Fig. 10, hook a/10) for 0.1 s, through their first contact "
+            "(contact)\n\n",
             table(bundle, cols_bundle),
         ]
     path.write_text("".join(text))
@@ -317,6 +319,12 @@ def main(argv: list[str] | None = None) -> None:
         choices=["single", "bundle", "contact"],
     )
     p.add_argument("--bundle-ds", type=float, nargs="+", default=[0.045, 0.06, 0.09])
+    p.add_argument(
+        "--bundle-t",
+        type=float,
+        default=BUNDLE_T,
+        help="simulated time of the bundle runs (s); the paper's bundles form within 0.65 s",
+    )
     p.add_argument("--out", type=Path, default=Path(__file__).resolve().parents[1] / "docs")
     p.add_argument(
         "--replot", action="store_true", help="only redraw the plot from OUT/convergence.csv"
@@ -340,7 +348,7 @@ def main(argv: list[str] | None = None) -> None:
         else []
     )
     bundle = (
-        study(bundle_cases(args.bundle_ds), BUNDLE_T, BUNDLE_EVERY, bundle_outputs)
+        study(bundle_cases(args.bundle_ds), args.bundle_t, BUNDLE_EVERY, bundle_outputs)
         if "bundle" in args.studies
         else []
     )
@@ -359,7 +367,7 @@ def main(argv: list[str] | None = None) -> None:
         bundle = [r for r in kept if _group(r["study"]) != "single"] + bundle
         bundle.sort(key=lambda r: _group(r["study"]) == "contact")
     args.out.mkdir(parents=True, exist_ok=True)
-    write_markdown(single, bundle, args.out / "convergence.md")
+    write_markdown(single, bundle, args.out / "convergence.md", args.bundle_t)
     pd.DataFrame(single + bundle).to_csv(table_csv, index=False)
     plot(single, bundle, args.out / "convergence.png")
     print(f"wrote {args.out / 'convergence.md'} and {args.out / 'convergence.png'}")

@@ -80,7 +80,7 @@ class FrameSpec:
                 {
                     "units": "g um2 s-2",
                     "long_name": "torque the motor delivers about its axis, "
-                    "-a3 (omega3 - omega3_rest) of the hook's first segment (> 0 turning "
+                    "-a3 (omega3 - omega3_rest) of the first segment, at the motor (> 0 turning "
                     "counterclockwise; 1 g um2 s-2 = 1e6 pN nm)",
                 },
             ),

@@ -77,8 +77,7 @@ class NetCDFWriter:
     moment leaves a readable file holding every frame of the batches written so far.  With
     ``checkpoint`` the state is saved there after each batch, so a resumed run continues
     from the last frame on file.  ``resume_from`` (s): reopen an existing file, drop its
-    frames from that time on
-    (they are recomputed) and append after them.
+    frames from that time on (they are recomputed) and append after them.
     """
 
     def __init__(
