@@ -96,9 +96,10 @@ def summary(ds: xr.Dataset, meet: float = MEET_UM, bundle: float = BUNDLE_UM) ->
         "mean_twist_energy": float(ds.energy.sel(kind="twist").values[late].mean()),
         "max_tilt_deg": _max(axis_tilt_deg(ds)),
     }
-    torque = ds.motor_torque.values[late] if "motor_torque" in ds else np.array([np.nan])
-    if np.isfinite(torque).any():  # mean over the second half and the motors
-        row["mean_motor_torque_pN_nm"] = 1e6 * float(np.nanmean(torque))  # 1 g um2/s2
+    if "motor_torque" in ds and np.isfinite(ds.motor_torque.values[late]).any():
+        # mean over the second half and the motors (NaN: a flagellum without one)
+        torque = np.nanmean(ds.motor_torque.values[late])
+        row["mean_motor_torque_pN_nm"] = 1e6 * float(torque)  # 1 g um2/s2 = 1e6 pN nm
     if "n_hook_segments" in ds.attrs:
         row["max_hook_angle_deg"] = _max(hook_angle_deg(ds))
     if tips.shape[1]:
