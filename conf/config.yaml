@@ -12,10 +12,10 @@ defaults:
   - motor: ccw
   - polymorph: none
   - fluid: water
-  - solver: euler
   - output: default
-  - optional experiment: null
   - resolution: paper
+  - solver: implicit  # after the resolution: solver=euler sets its own step
+  - optional experiment: null  # last: an experiment may set anything
   - override hydra/launcher: parallel
 
 t_end: 0.01  # s

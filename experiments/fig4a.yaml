@@ -6,6 +6,7 @@ output:
   every: 1.0e-3
 discretization:
   eps_over_ds: 3.5
+  eps: null  # the swept eps_over_ds sets the blob, whatever the resolution preset says
 hydra:
   sweeper:
     params:

@@ -13,9 +13,9 @@ from omegaconf import DictConfig, OmegaConf
 import flagsim
 from flagsim.config.build import ConfigError, build_scene_from, flux_disk, to_config
 from flagsim.config.schema import Config
+from flagsim.dynamics.integrators import make_stepper
 from flagsim.dynamics.rhs import Model, State
-from flagsim.dynamics.stability import euler_limit
-from flagsim.dynamics.steppers import make_stepper
+from flagsim.dynamics.stability import euler_limit, step_limit
 from flagsim.simulation.diagnostics import FrameSpec
 from flagsim.simulation.guard import BlowupGuard
 from flagsim.simulation.loop import Simulation, steps_between
@@ -23,19 +23,27 @@ from flagsim.simulation.output import MemoryWriter, NetCDFWriter, load_checkpoin
 from flagsim.simulation.progress import Progress, interactive
 
 
-def check_time_step(dt: float, scene, allow_unstable: bool = False) -> None:
-    """Refuse (or, if allowed, warn about) a time step past the estimated Euler limit."""
-    limit, mode = euler_limit(scene)
+def check_time_step(
+    dt: float, scene, allow_unstable: bool = False, integrator: str = "euler", block: int = 8
+) -> None:
+    """Refuse (or, if allowed, warn about) a time step past the integrator's estimated limit."""
+    limit, mode = step_limit(scene, integrator, block)
     if dt <= limit:
         return
     digits = 10 ** math.floor(math.log10(limit) - 1)
     safe = math.floor(limit / digits) * digits  # two significant digits, rounded down
+    name = {"implicit": "the implicit stepper", "heun": "Heun"}.get(integrator, "forward Euler")
+    remedy = (
+        "solver.integrator=implicit (steps ~100x larger), "
+        if integrator != "implicit"
+        else f"a larger solver.block (now {block}; the limit grows as block^2.7), "
+    )
     message = (
-        f"solver.dt = {dt:.3g} s is past the estimated stability limit {limit:.3g} s of forward "
-        f"Euler for this scene (set by the {mode} modes; eps = {scene.eps:.3g} um).  Use "
-        f"solver.dt <= {safe:.2g}, or a larger blob (the limit grows as eps^2 to eps^4: "
-        f"discretization.eps_over_ds, or a coarser discretization.ds), or solver.allow_unstable="
-        f"true to run anyway."
+        f"solver.dt = {dt:.3g} s is past the estimated stability limit {limit:.3g} s of "
+        f"{name} for this scene (set by the {mode}; eps = {scene.eps:.3g} um).  Use "
+        f"solver.dt <= {safe:.2g}, or {remedy}or a larger blob (the limit grows as eps^2 to "
+        f"eps^4: discretization.eps_over_ds, or a coarser discretization.ds), or "
+        f"solver.allow_unstable=true to run anyway."
     )
     if not allow_unstable:
         raise ConfigError(message)
@@ -67,8 +75,10 @@ def simulate(
     if solver.integrator == "adaptive":  # dt is its longest substep; it finds the limit itself
         first_step = min(dt, euler_limit(scene)[0])
     else:
-        check_time_step(dt, scene, solver.allow_unstable)
-    stepper = make_stepper(solver.integrator, scene.eps, solver.tolerance, first_step)
+        check_time_step(dt, scene, solver.allow_unstable, solver.integrator, solver.block)
+    stepper = make_stepper(
+        solver.integrator, scene.eps, solver.tolerance, first_step, solver.block, solver.refresh
+    )
     model = Model(scene, solver.precision)
     n_steps = round(config.t_end / dt)
     every = steps_between(config.output.every, dt)

@@ -10,7 +10,7 @@ import pytest
 from flagsim.model.flagellum import Flagellum
 from flagsim.model.scene import Scene, build_scene
 
-COARSE = {"discretization": {"ds": 0.1}, "solver": {"dt": 1e-6}}
+COARSE = {"discretization": {"ds": 0.1}, "solver": {"integrator": "euler", "dt": 1e-6}}
 
 
 def straight(scene: Scene, omega0=(0.0, 0.0, 0.0)) -> Scene:

@@ -62,7 +62,7 @@ def cycle_run(tmp_path_factory):
         {
             "t_end": 0.004,
             "discretization": {"ds": 0.1},
-            "solver": {"dt": 1e-6},
+            "solver": {"integrator": "euler", "dt": 1e-6},
             "flagellum": {"filament": {"length": 2.94}},
             "tracers": {"count": 5},
             "polymorph": {"start": 0.001, "interval": 0.001},

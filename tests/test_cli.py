@@ -9,7 +9,12 @@ import xarray as xr
 import flagsim
 from flagsim.config.build import ConfigError
 
-QUICK = ["discretization.ds=0.1", "solver.dt=1e-6", "flagellum.filament.length=2.94"]
+QUICK = [
+    "discretization.ds=0.1",
+    "solver=euler",
+    "solver.dt=1e-6",
+    "flagellum.filament.length=2.94",
+]
 
 
 def flagsim_cli(tmp_path, *args):
@@ -62,7 +67,7 @@ def test_simulate_takes_a_plain_dict_and_refuses_bad_values():
         {
             "t_end": 1e-4,
             "discretization": {"ds": 0.1},
-            "solver": {"dt": 1e-6},
+            "solver": {"integrator": "euler", "dt": 1e-6},
             "flagellum": {"filament": {"length": 2.94}},
         }
     )

@@ -13,7 +13,7 @@ from flagsim.simulation.guard import BlowupError
 BASE = {
     "t_end": 0.01,
     "discretization": {"ds": 0.1},
-    "solver": {"dt": 1e-6},
+    "solver": {"integrator": "euler", "dt": 1e-6},
     "output": {"every": 1e-3},
 }
 L3 = {"filament": {"length": 2.94}}
@@ -63,7 +63,11 @@ def test_small_blob_is_refused_with_the_step_it_needs():
 
 
 def test_forcing_an_unstable_step_stops_with_a_clear_error():
-    cfg = {**BASE, "flagellum": L3, "solver": {"dt": 1e-5, "allow_unstable": True}}
+    cfg = {
+        **BASE,
+        "flagellum": L3,
+        "solver": {"integrator": "euler", "dt": 1e-5, "allow_unstable": True},
+    }
     with pytest.warns(UserWarning), pytest.raises(BlowupError, match=r"reduce solver\.dt"):
         flagsim.simulate(cfg)
 
@@ -72,7 +76,7 @@ def test_float32_kernel_tracks_float64():
     """solver.precision=float32 sums the flow in single precision: the trajectory and the
     flux agree with float64 to far below the discretization error."""
     runs = {
-        p: flagsim.simulate({**BASE, "solver": {"dt": 1e-6, "precision": p}})
+        p: flagsim.simulate({**BASE, "solver": {"integrator": "euler", "dt": 1e-6, "precision": p}})
         for p in ("float64", "float32")
     }
     a, b = runs["float64"], runs["float32"]
@@ -103,7 +107,7 @@ def test_a_long_soft_hook_buckles_past_greenhills_torque():
     cfg = {
         "t_end": 0.04,
         "discretization": {"ds": 0.1, "eps_over_ds": 2.5},
-        "solver": {"dt": 3e-7},
+        "solver": {"integrator": "euler", "dt": 3e-7},
         "output": {"every": 1e-3},
         "motor": {"rate": 300.0, "tether_reaction_on_fluid": False},
     }

@@ -15,6 +15,7 @@ from flagsim.config.build import ConfigError
 
 RUN = [
     "discretization.ds=0.1",
+    "solver=euler",
     "solver.dt=1e-6",
     "flagellum.filament.length=2.94",
     "output.every=5e-4",
@@ -75,12 +76,12 @@ def resize_then_die(self, name, size):
         print(hashlib.sha1(open(path, "rb").read()).hexdigest(), flush=True)
     resize(self, name, size)
     if len(calls) == 3:
-        self._root._h5file.flush()
+        self.flush()  # self is the h5netcdf.File: flagsim resizes on the root
         os.kill(os.getpid(), signal.SIGKILL)
 
 h5netcdf.core.Group.resize_dimension = resize_then_die
 flagsim.simulate({
-    "t_end": 2e-3, "discretization": {"ds": 0.1}, "solver": {"dt": 1e-6},
+    "t_end": 2e-3, "discretization": {"ds": 0.1}, "solver": {"integrator": "euler", "dt": 1e-6},
     "flagellum": {"filament": {"length": 2.94}}, "output": {"every": 1e-4, "flush_every": 2},
 }, output=path)
 """
@@ -104,7 +105,7 @@ def test_result_file_is_self_describing(tmp_path):
     cfg = {
         "t_end": 1e-3,
         "discretization": {"ds": 0.1},
-        "solver": {"dt": 1e-6},
+        "solver": {"integrator": "euler", "dt": 1e-6},
         "flagellum": {"filament": {"length": 2.94}},
         "polymorph": {"start": 0.0},
         "tracers": {"count": 3},

@@ -19,7 +19,7 @@ def limit_of(cfg):
 def test_ten_times_the_limit_is_refused_naming_the_limit():
     limit = limit_of(SHORT)
     with pytest.raises(ConfigError, match=f"stability limit {limit:.3g} s") as e:
-        flagsim.simulate({**SHORT, "solver": {"dt": 10 * limit}})
+        flagsim.simulate({**SHORT, "solver": {"integrator": "euler", "dt": 10 * limit}})
     assert "solver.dt <=" in str(e.value) and "allow_unstable" in str(e.value)
 
 
@@ -40,7 +40,7 @@ def test_below_the_limit_runs_past_it_blows_up_and_stops_clearly(tmp_path):
         {
             **SHORT,
             "t_end": 2000 * 0.8 * limit,
-            "solver": {"dt": 0.8 * limit},
+            "solver": {"integrator": "euler", "dt": 0.8 * limit},
             "output": {"every": 500 * limit},
         }
     )
@@ -50,7 +50,7 @@ def test_below_the_limit_runs_past_it_blows_up_and_stops_clearly(tmp_path):
         **SHORT,
         "t_end": 4000 * 2 * limit,
         "output": {"every": 200 * limit},
-        "solver": {"dt": 2 * limit, "allow_unstable": True},
+        "solver": {"integrator": "euler", "dt": 2 * limit, "allow_unstable": True},
     }
     with pytest.warns(UserWarning, match="stability limit"), pytest.raises(BlowupError) as e:
         flagsim.simulate(cfg, output=out)

@@ -76,8 +76,9 @@ def test_a_job_that_blows_up_does_not_stop_the_sweep(tmp_path):
     sweep(
         tmp_path,
         "t_end=0.004",
+        "solver=euler",
         "solver.allow_unstable=true",
-        "solver.dt=1e-6,4e-5",
+        "solver.dt=1e-7,4e-6",
         "flagellum.hook.length=0.06",
         "flagellum.hook.bend_ratio=0.05",
     )

@@ -1,7 +1,11 @@
 # @package _global_
-# The paper's resolution (Table II): ds = 0.03 um (303 points), eps = 3.5 ds, dt = 1e-7 s
-# (the paper's 1.25e-7 s sits at forward Euler's stability edge; see docs/modelling.md).
+# The paper's physics (Table II): ds = 0.03 um (303 points), eps = 3.5 ds = 0.105 um, and the
+# step of the default implicit integrator, 5e-6 s (50x the explicit 1e-7 s; docs/accuracy.md).
+# The paper's forward Euler at 1e-7 s: add solver=euler.
 discretization:
   ds: 0.03
+  eps_over_ds: 3.5
+  eps: null
 solver:
-  dt: 1.0e-7
+  dt: 5.0e-6
+  precision: float64

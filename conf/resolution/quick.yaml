@@ -1,13 +1,14 @@
 # @package _global_
-# Coarse and fast: ds = 0.1 um (92 points for 9.06 um), eps = 2.5 ds = 0.25 um, dt = 1e-6 s.
-# About 5x cheaper per step and 10x fewer steps than `paper`; the blob (the filament's
-# effective thickness) is 2.4x the paper's and a 60 nm hook is one 0.1 um segment.
-# Why not the paper's eps = 3.5 ds here: that blob (0.35 um) is wider than the normal
-# helix's radius (0.216 um); at ds = 0.1 a single flagellum then tilts over within 0.1 s and
-# its flux collapses, while eps = 0.25 um gives within 3 % the flux of ds = 0.07 at that eps
-# (docs/modelling.md, "Known limitations").
+# A faithful preview: the paper's blob (eps = 0.105 um, the filament's thickness) on a
+# coarser filament, ds = 0.06 um (152 points for 9.06 um; the 60 nm hook is one segment),
+# single-precision flow sums and implicit steps of 1e-5 s.  Its tip and flux errors against
+# the paper's physics are in docs/accuracy.md (four flagella, 40 ms: tips within 0.007 um,
+# flux within 2.1 %).  The blob is kept because it sets the physics: a blob wider than the
+# helix's radius (0.216 um) reverses the four-flagella flux (docs/modelling.md).
+# solver=euler works here too (its limit is set by eps, not ds).
 discretization:
-  ds: 0.1
-  eps_over_ds: 2.5
+  ds: 0.06
+  eps: 0.105
 solver:
-  dt: 1.0e-6
+  dt: 1.0e-5
+  precision: float32

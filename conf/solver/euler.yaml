@@ -1,4 +1,4 @@
-# Forward Euler, as in the paper; the step comes from the resolution preset.
+# The paper's forward Euler (Eqs. 17-18) at 1e-7 s, below its stability edge at eps =
+# 0.105 um (the paper's 1.25e-7 s sits at it; docs/stability.md).
 integrator: euler
-max_strain: 1.0
-allow_unstable: false
+dt: 1.0e-7

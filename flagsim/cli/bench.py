@@ -6,6 +6,8 @@
     flagsim-bench stability         # stability map: largest stable step per integrator,
                                     #   over (ds, eps) and the moduli, vs the estimate
     flagsim-bench split             # one step split into kernel / rod / contact / output
+    flagsim-bench stability --implicit  # the implicit stepper's largest stable steps
+    flagsim-bench speedup           # wall time per simulated second, implicit against Euler
     flagsim-bench integrators       # error against cost of Euler and Heun
 
 Prints a Markdown table of medians over repeats; docs/performance.md quotes it.
@@ -210,7 +212,7 @@ def _split_row(name: str, cfg: dict, repeats: int) -> dict:
     from flagsim.config.build import build_scene_from, flux_disk, to_config
     from flagsim.dynamics.rhs import Model
     from flagsim.dynamics.steppers import euler
-    from flagsim.kernels.contact import add_repulsion
+    from flagsim.kernels.contact import add_repulsion, close_pairs
     from flagsim.simulation.diagnostics import FrameSpec
 
     config = to_config(cfg)
@@ -232,7 +234,8 @@ def _split_row(name: str, cfg: dict, repeats: int) -> dict:
         rs_uw_soa(x, x, gt, mt, sc.eps, sc.fluid.viscosity, out)
 
     def contact():
-        add_repulsion(X, sc.owner, sc.ds_node, sc.contact.distance, sc.contact.stiffness, g.copy())
+        pairs = close_pairs(X, sc.owner, sc.contact.distance)
+        add_repulsion(X, pairs, sc.ds_node, sc.contact.distance, sc.contact.stiffness, g.copy())
 
     spec = FrameSpec(sc, flux_disk(config, sc))
     sim = SimpleNamespace(model=model, state=state, t=0.0)
@@ -251,6 +254,49 @@ def _split_row(name: str, cfg: dict, repeats: int) -> dict:
     return row
 
 
+def bench_speedup(repeats: int = 3, steps: int = 200) -> list[dict]:
+    """Wall time per simulated second at the paper's physics: forward Euler at the paper's
+    step (1e-7 s) against the implicit stepper at its default (1e-5 s, blocks of 8, refresh
+    every 20 steps, so its factorizations are amortized as in a run), for 1 and 4 flagella,
+    timed alternately from the same spun-up state; medians over ``repeats``."""
+    from flagsim.config.build import build_scene_from, to_config
+    from flagsim.dynamics.implicit import LinearlyImplicit
+    from flagsim.dynamics.rhs import Model
+    from flagsim.dynamics.steppers import euler
+
+    rows = []
+    for name, cfg in (("1 flagellum", {}), ("4 flagella, ring", {"scene": {"layout": "ring"}})):
+        model = Model(build_scene_from(to_config(cfg)))
+        state = run_steps(LinearlyImplicit(), model, model.initial_state(), 0.0, 1e-5, 100)
+        times: dict[str, list[float]] = {"euler": [], "implicit": []}
+        for _ in range(repeats):
+            for key, stepper, dt in (
+                ("euler", euler, 1e-7),
+                ("implicit", LinearlyImplicit(), 1e-5),
+            ):
+                t0 = time.perf_counter()
+                run_steps(stepper, model, state, 1e-3, dt, steps)
+                times[key].append((time.perf_counter() - t0) / steps / dt)
+        e, i = statistics.median(times["euler"]), statistics.median(times["implicit"])
+        rows.append(
+            {
+                "scene": name,
+                "nodes": model.scene.n_nodes,
+                "euler_1e-7_wall_s_per_sim_s": e,
+                "implicit_1e-5_wall_s_per_sim_s": i,
+                "speedup": e / i,
+            }
+        )
+    return rows
+
+
+def run_steps(stepper, model, state, t0: float, dt: float, steps: int):
+    """``state`` after ``steps`` steps of ``dt`` from time t0."""
+    for i in range(steps):
+        state = stepper(model, state, t0 + i * dt, dt)
+    return state
+
+
 def bench_split(ds: float = 0.03, repeats: int = 5) -> list[dict]:
     """Microseconds per step in each part, for 1 and 4 flagella (paper parameters).
 
@@ -258,7 +304,7 @@ def bench_split(ds: float = 0.03, repeats: int = 5) -> list[dict]:
     contact search is what a step of an overlapping scene pays (the ring starts apart, so
     its steps here skip it).
     """
-    base = {"discretization": {"ds": ds}}
+    base = {"discretization": {"ds": ds}, "solver": {"integrator": "euler", "dt": 1e-7}}
     return [
         _split_row("1 flagellum", base, repeats),
         _split_row("4 flagella, ring", {**base, "scene": {"layout": "ring"}}, repeats),
@@ -306,20 +352,69 @@ def bench_integrators(t_end: float = 2e-4) -> list[dict]:
     return rows
 
 
-def _holds(cfg: dict, integrator: str, dt: float, steps: int) -> bool:
-    """Does ``integrator`` at ``dt`` keep a spinning-up 3 um flagellum bounded for ``steps``?"""
+def _holds(cfg: dict, integrator: str, dt: float, steps: int, block: int = 8) -> bool:
+    """Does ``integrator`` at ``dt`` keep a spinning-up flagellum bounded for ``steps``?
+
+    The implicit stepper must also never reject a step (it would halve it and so hide the
+    edge)."""
     from flagsim.config.build import build_scene_from, to_config
+    from flagsim.dynamics.implicit import LinearlyImplicit
     from flagsim.dynamics.rhs import Model
-    from flagsim.dynamics.steppers import STEPPERS
+    from flagsim.dynamics.steppers import STEPPERS, BlowupError
 
     model = Model(build_scene_from(to_config(cfg)))
-    stepper = STEPPERS[integrator]
+    stepper = LinearlyImplicit(block=block) if integrator == "implicit" else STEPPERS[integrator]
     state = model.initial_state()
-    for i in range(steps):
-        state = stepper(model, state, i * dt, dt)
-        if i % 50 == 0 and not _bounded(state, model):
-            return False
+    try:
+        for i in range(steps):
+            state = stepper(model, state, i * dt, dt)
+            if getattr(stepper, "rejected", 0) or (i % 50 == 0 and not _bounded(state, model)):
+                return False
+    except BlowupError:
+        return False
     return _bounded(state, model)
+
+
+def _edge(cfg: dict, integrator: str, lo: float, hi: float, steps: int, block: int = 8) -> float:
+    """Largest stable step within [lo, hi] by 7 bisections in log (resolution 3 % at 7x)."""
+    for _ in range(7):
+        mid = (lo * hi) ** 0.5
+        lo, hi = (mid, hi) if _holds(cfg, integrator, mid, steps, block) else (lo, mid)
+    return lo
+
+
+def bench_implicit_stability(steps: int = 1000) -> list[dict]:
+    """Largest stable step of the implicit stepper at the paper's physics (ds = 0.03 um,
+    eps = 0.105 um) per block size, for a 3 and a 9 um flagellum spinning up, against
+    Euler's enforced limit and flagsim's enforced implicit limit; and at the quick preset."""
+    from flagsim.config.build import build_scene_from, to_config
+    from flagsim.dynamics.stability import euler_limit, step_limit
+
+    rows = []
+    cases = [(0.03, 0.105, L, b) for L in (2.94, 9.0) for b in (4, 8, 16)]
+    cases += [(0.06, 0.105, 9.0, 8)]
+    for ds, eps, length, block in cases:
+        cfg = {
+            "discretization": {"ds": ds, "eps": eps},
+            "flagellum": {"filament": {"length": length}},
+        }
+        scene = build_scene_from(to_config(cfg))
+        euler = euler_limit(scene)[0]
+        enforced = step_limit(scene, "implicit", block)[0]
+        edge = _edge(cfg, "implicit", euler, 3000 * euler, steps, block)
+        rows.append(
+            {
+                "ds_um": ds,
+                "eps_um": eps,
+                "length_um": length,
+                "block": block,
+                "edge_s": edge,
+                "edge_over_euler_limit": edge / euler,
+                "enforced_s": enforced,
+                "enforced_over_edge": enforced / edge,
+            }
+        )
+    return rows
 
 
 def _bounded(state, model) -> bool:
@@ -384,11 +479,8 @@ def bench_stability(
         estimate, mode = euler_limit(build_scene_from(to_config(cfg)))
         row = {"moduli": label, "ds_um": ds, "eps_um": eps, "estimate_s": estimate, "mode": mode}
         for name in integrators:
-            lo, hi = estimate / 5, estimate * 7  # first probe 1.18 x the estimate
-            for _ in range(7):
-                mid = (lo * hi) ** 0.5
-                lo, hi = (mid, hi) if _holds(cfg, name, mid, steps) else (lo, mid)
-            row[f"{name}_dt_max_s"] = lo
+            # first probe 1.18 x the estimate
+            lo = row[f"{name}_dt_max_s"] = _edge(cfg, name, estimate / 5, estimate * 7, steps)
             row[f"estimate_over_{name}"] = estimate / lo
         row["adaptive_substep_s"] = _adaptive_substep(cfg, estimate, steps)
         rows.append(row)
@@ -434,6 +526,17 @@ def _table(rows: list[dict]) -> str:
     return head + body
 
 
+def cpu_model() -> str:
+    """The CPU's model name (it changes between sessions here: quote it with every number)."""
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
 def main(argv: list[str] | None = None) -> None:
     p = argparse.ArgumentParser(
         prog="flagsim-bench",
@@ -451,6 +554,11 @@ def main(argv: list[str] | None = None) -> None:
     sb = sub.add_parser("stability", help="stability map: largest stable step vs the estimate")
     sb.add_argument("--steps", type=int, default=2000)
     sb.add_argument("--plot", help="also draw the map into this PNG")
+    sb.add_argument("--implicit", action="store_true", help="the implicit stepper's edges instead")
+    su = sub.add_parser(
+        "speedup", help="wall time per simulated second: implicit against the paper's Euler"
+    )
+    su.add_argument("--repeats", type=int, default=3)
     sp = sub.add_parser("split", help="one step split into kernel / rod / contact / output")
     sp.add_argument("--ds", type=float, default=0.03)
     sub.add_parser("integrators", help="error against cost of Euler and Heun")
@@ -458,13 +566,17 @@ def main(argv: list[str] | None = None) -> None:
     args = p.parse_args(argv)
 
     print(
-        f"# {platform.processor() or platform.machine()}, {os.cpu_count()} cpus, "
+        f"# {cpu_model()}, {os.cpu_count()} cpus, "
         f"numba {numba.__version__} ({numba.get_num_threads()} threads), numpy {np.__version__}"
     )
     if args.what == "kernel":
         print(_table(bench_kernel(tuple(args.sizes), args.repeats, args.numpy)))
     elif args.what == "step":
         print(_table(bench_step(args.ds, args.repeats)))
+    elif args.what == "stability" and args.implicit:
+        print(_table(bench_implicit_stability(steps=min(args.steps, 1000))))
+    elif args.what == "speedup":
+        print(_table(bench_speedup(args.repeats)))
     elif args.what == "stability":
         rows = bench_stability(steps=args.steps)
         print(_table(rows))

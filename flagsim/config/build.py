@@ -16,7 +16,7 @@ from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from flagsim.config.schema import Config, FlagellumSlot
-from flagsim.dynamics.steppers import INTEGRATORS
+from flagsim.dynamics.integrators import INTEGRATORS
 from flagsim.hydro import Disk
 from flagsim.model import layouts
 from flagsim.model.flagellum import Flagellum
@@ -195,6 +195,10 @@ def check(c: Config) -> None:
             f"solver.integrator: unknown {c.solver.integrator!r}; known: {', '.join(INTEGRATORS)}"
         )
     positive("solver.tolerance", c.solver.tolerance)
+    if c.solver.block < 2:
+        errors.append(f"solver.block must be at least 2 nodes, got {c.solver.block}")
+    if c.solver.refresh < 1:
+        errors.append(f"solver.refresh must be at least 1 step, got {c.solver.refresh}")
     if c.solver.precision not in ("float64", "float32"):
         errors.append(f"solver.precision: {c.solver.precision!r} is not float64 or float32")
     if not (math.isfinite(c.t_end) and c.t_end >= 0):

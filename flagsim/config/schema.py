@@ -138,10 +138,17 @@ class DiscretizationConfig:
 
 @dataclass
 class SolverConfig:
-    dt: float = 1.0e-7  # time step, s (paper: 1.25e-7 at ds = 0.03, at the edge of stability)
+    # time step, s: 5e-6 for the implicit integrator at the paper's physics (flux within 1 %
+    # of forward Euler's; docs/accuracy.md); forward Euler needs <= 1.27e-7 there (the
+    # paper's 1.25e-7 sits at that edge)
+    dt: float = 5.0e-6
     # euler (first order, the paper's) | heun (second order, 2x cost) | adaptive (Heun with an
-    # embedded Euler error estimate: substeps within each dt, rejected ones rolled back)
-    integrator: str = "euler"
+    # embedded Euler error estimate: substeps within each dt, rejected ones rolled back) |
+    # implicit (linearly implicit Euler, the rod's local stiffness implicit through the
+    # mobility's blocks of `block` nodes: steps ~100x Euler's limit; flagsim.dynamics.implicit)
+    integrator: str = "implicit"
+    block: int = 8  # implicit: nodes per block of the mobility kept implicit (4 | 8 | 16 ...)
+    refresh: int = 20  # implicit: steps between refreshes of its Jacobian and factorization
     tolerance: float = 1.0e-4  # adaptive: local position error allowed per substep, um
     # precision of the regularized Stokes sums: float64 | float32 (about 2x faster kernel;
     # the state and the rod mechanics stay float64)

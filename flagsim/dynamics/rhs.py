@@ -17,8 +17,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flagsim.kernels.contact import add_repulsion, boxes_within
-from flagsim.kernels.rod import energies, hold_motors, loads
+from flagsim.kernels.contact import (
+    add_repulsion,
+    add_repulsion_stiffness,
+    boxes_within,
+    close_pairs,
+)
+from flagsim.kernels.rod import energies, hold_motors, load_jacobian, loads
 from flagsim.kernels.stokes import rs_u_soa, rs_uw_soa
 from flagsim.model.polymorph import PolymorphSchedule
 from flagsim.model.scene import Scene
@@ -86,7 +91,8 @@ class Model:
         self.omega = np.zeros((nseg, 3))
         self.sigma = np.zeros((nseg, 3))
         self.omega0 = scene.omega0.copy()
-        self.contact_pairs = 0
+        self.pairs = np.zeros((0, 2), dtype=np.int64)  # point pairs within D_m (last loads)
+        self.g_contact = np.zeros((n, 3))  # the repulsion's part of g
         self.last_contact_t = None  # s: the last time two flagella were within D_m
         self._uw = np.empty((6, n), self._dtype)
         self._u_tracers = np.empty((3, scene.tracers0.shape[0]), self._dtype)
@@ -122,18 +128,48 @@ class Model:
         for p in self._polymorphs:
             p.update(t, self.omega0)
         loads(X, D, sc.seg, sc.ds, sc.a, sc.b, self.omega0, self.g, self.m, self.omega, self.sigma)
+        had_contact = self.pairs.shape[0] > 0
         if self._contact and boxes_within(X, sc.offsets, sc.contact.distance):
-            self.contact_pairs = add_repulsion(
-                X, sc.owner, sc.ds_node, sc.contact.distance, sc.contact.stiffness, self.g
-            )
-            if self.contact_pairs:
-                self.last_contact_t = t
+            self.pairs = close_pairs(X, sc.owner, sc.contact.distance)
         else:
-            self.contact_pairs = 0
+            self.pairs = self.pairs[:0]
+        if self.pairs.shape[0]:
+            self.g_contact[:] = 0.0
+            add_repulsion(
+                X, self.pairs, sc.ds_node, sc.contact.distance, sc.contact.stiffness, self.g_contact
+            )
+            self.g += self.g_contact
+            self.last_contact_t = t
+        elif had_contact:
+            self.g_contact[:] = 0.0
         if self._silent.size:
             self.g[self._silent] = 0.0
             self.m[self._silent] = 0.0
         return self.g, self.m
+
+    @property
+    def contact_pairs(self) -> int:
+        """Number of point pairs of different flagella within D_m at the last loads."""
+        return int(self.pairs.shape[0])
+
+    def load_jacobian(self, state: State) -> np.ndarray:
+        """Jacobian of the loads (g, m) on the fluid by node, (N, 3, 6, 6).
+
+        J[k, c] = d(g, m)_k / d(X, theta)_{k + c - 1}, theta the rotation vector turning a
+        node's triad (lab frame): the rod's elastic loads (block-tridiagonal, by central
+        differences) plus the normal stiffness of the contact pairs of the last
+        :meth:`loads` call (see :func:`~flagsim.kernels.contact.add_repulsion_stiffness`).
+        Rows of motor nodes whose tether absorbs the load are zero, as their loads are.
+        """
+        sc = self.scene
+        h = 1e-5 * float(sc.ds.min())
+        J = load_jacobian(state.X, state.D, sc.seg, sc.ds, sc.a, sc.b, self.omega0, h, 1e-5)
+        if self.pairs.shape[0]:
+            add_repulsion_stiffness(
+                state.X, self.pairs, sc.ds_node, sc.contact.distance, sc.contact.stiffness, J
+            )
+        J[self._silent] = 0.0
+        return J
 
     def rates(self, state: State, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Node velocity V (N, 3) um/s, triad angular velocity W (N, 3) rad/s, tracer
@@ -159,6 +195,13 @@ class Model:
         """Hold motor nodes at their tether and set their triads to the motor's at time t."""
         angles = np.array([mot.angle(t) for _, mot, _ in self._motors])
         hold_motors(state.X, state.D, self._held, self._held_at, self._base, angles)
+
+    def motor_increments(self, t0: float, t1: float) -> tuple[np.ndarray, np.ndarray]:
+        """Motor nodes (H,) and their prescribed (dX, dtheta) from t0 to t1 (H, 6) [um, rad]."""
+        turn = np.array([mot.angle(t1) - mot.angle(t0) for _, mot, _ in self._motors])
+        dq = np.zeros((self._held.size, 6))
+        dq[:, 3:] = turn[:, None] * self._base[:, 2]
+        return self._held, dq
 
     def initial_state(self) -> State:
         """The scene's reference configuration with the motors at t = 0."""

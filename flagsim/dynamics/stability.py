@@ -45,3 +45,24 @@ def euler_limit(scene: Scene) -> tuple[float, str]:
         limits["unbalanced motor node"] = 4.0 * math.pi * mu * eps * float(scene.ds.min()) / b
     mode = min(limits, key=limits.get)
     return SAFETY * limits[mode], mode
+
+
+def implicit_gain(block: int, ds: float, eps: float) -> float:
+    """How many times Euler's limit the implicit stepper with blocks of ``block`` nodes takes.
+
+    What counts is the block's length in blobs, x = block ds / eps: the stiff modes are a few
+    eps long (NUMERICS.md).  12 x^2.7, fitted below the edges measured with `flagsim-bench
+    stability --implicit` (docs/stability.md): 3 and 9 um flagella spinning up at the paper's
+    physics with blocks of 4, 8, 16 nodes, and 9 um at ds = 0.06 um; the fit is 0.63-0.83 of
+    every measured edge.
+    """
+    return 12.0 * (block * ds / eps) ** 2.7
+
+
+def step_limit(scene: Scene, integrator: str, block: int = 8) -> tuple[float, str]:
+    """The largest step (s) flagsim allows ``integrator`` on ``scene``, and what sets it."""
+    limit, mode = euler_limit(scene)
+    if integrator == "implicit":
+        gain = implicit_gain(block, float(scene.ds.min()), scene.eps)
+        return gain * limit, f"{mode} modes beyond blocks of {block} nodes"
+    return limit, f"{mode} modes"

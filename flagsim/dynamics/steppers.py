@@ -49,7 +49,6 @@ def heun(model: Model, state: State, t: float, dt: float) -> State:
 
 
 STEPPERS: dict[str, Stepper] = {"euler": euler, "heun": heun}
-INTEGRATORS = (*STEPPERS, "adaptive")
 
 
 class Adaptive:
@@ -114,10 +113,3 @@ class Adaptive:
                         "solver.tolerance"
                     )
         return state
-
-
-def make_stepper(integrator: str, eps: float, tolerance: float, first_step: float) -> Stepper:
-    """The stepper named ``integrator``; an :class:`Adaptive` one starts at ``first_step`` (s)."""
-    if integrator == "adaptive":
-        return Adaptive(tolerance, first_step, eps)
-    return STEPPERS[integrator]

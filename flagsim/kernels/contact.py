@@ -1,9 +1,9 @@
 """Short-range repulsion between material points of different flagella (paper Sec. II C).
 
 A point pair closer than D_m pushes apart with force density C_s (1 - d/D_m) along the line
-joining them.  Pairs are found with a cell list of cell size D_m: points are sorted by cell
-key and each point scans the 27 cells around its own, so the cost is O(N log N), not
-O(N^2), and memory does not depend on how spread out the scene is.
+joining them.  Pairs are found with a cell list of cell size D_m (:func:`close_pairs`):
+points are sorted by cell key and each point scans the 27 cells around its own, so the cost
+is O(N log N), not O(N^2), and memory does not depend on how spread out the scene is.
 """
 
 from __future__ import annotations
@@ -43,11 +43,10 @@ def boxes_within(X, offsets, reach):  # pragma: no cover - compiled
 
 
 @nb.njit(**_JIT)
-def add_repulsion(X, owner, ds_node, dm, cs, g):  # pragma: no cover - compiled
-    """Add each point's repulsive force (density x ds) to g (N, 3); return the pair count.
+def close_pairs(X, owner, dm):  # pragma: no cover - compiled
+    """Pairs (P, 2) of points i < j of different flagella closer than ``dm`` (um).
 
-    ``owner`` (N,) is the flagellum of each point; only points of different flagella repel.
-    The force on a pair uses the mean of their spacings, so it is equal and opposite.
+    ``owner`` (N,) is the flagellum of each point.
     """
     n = X.shape[0]
     lo = np.empty(3)
@@ -64,7 +63,8 @@ def add_repulsion(X, owner, ds_node, dm, cs, g):  # pragma: no cover - compiled
         key[i] = (cell[i, 0] * dims[1] + cell[i, 1]) * dims[2] + cell[i, 2]
     order = np.argsort(key)
     sorted_key = key[order]
-    pairs = 0
+    pairs = np.empty((max(16, n), 2), dtype=np.int64)
+    count = 0
     for i in range(n):
         for ax in range(-1, 2):
             cx = cell[i, 0] + ax
@@ -79,8 +79,7 @@ def add_repulsion(X, owner, ds_node, dm, cs, g):  # pragma: no cover - compiled
                     if cz < 0 or cz >= dims[2]:
                         continue
                     k = (cx * dims[1] + cy) * dims[2] + cz
-                    start = np.searchsorted(sorted_key, k)
-                    p = start
+                    p = np.searchsorted(sorted_key, k)
                     while p < n and sorted_key[p] == k:
                         j = order[p]
                         p += 1
@@ -89,15 +88,61 @@ def add_repulsion(X, owner, ds_node, dm, cs, g):  # pragma: no cover - compiled
                         dx = X[i, 0] - X[j, 0]
                         dy = X[i, 1] - X[j, 1]
                         dz = X[i, 2] - X[j, 2]
-                        d = math.sqrt(dx * dx + dy * dy + dz * dz)
-                        if d >= dm or d == 0.0:
+                        d2 = dx * dx + dy * dy + dz * dz
+                        if d2 >= dm * dm or d2 == 0.0:
                             continue
-                        f = cs * (1.0 - d / dm) * 0.5 * (ds_node[i] + ds_node[j]) / d
-                        g[i, 0] += f * dx
-                        g[i, 1] += f * dy
-                        g[i, 2] += f * dz
-                        g[j, 0] -= f * dx
-                        g[j, 1] -= f * dy
-                        g[j, 2] -= f * dz
-                        pairs += 1
-    return pairs
+                        if count == pairs.shape[0]:
+                            grown = np.empty((2 * count, 2), dtype=np.int64)
+                            grown[:count] = pairs
+                            pairs = grown
+                        pairs[count, 0] = i
+                        pairs[count, 1] = j
+                        count += 1
+    return pairs[:count]
+
+
+@nb.njit(**_JIT)
+def add_repulsion(X, pairs, ds_node, dm, cs, g):  # pragma: no cover - compiled
+    """Add each close pair's repulsion (density x ds) to g (N, 3) [g um/s^2].
+
+    The force on a pair uses the mean of their spacings, so it is equal and opposite.
+    """
+    for p in range(pairs.shape[0]):
+        i, j = pairs[p, 0], pairs[p, 1]
+        dx = X[i, 0] - X[j, 0]
+        dy = X[i, 1] - X[j, 1]
+        dz = X[i, 2] - X[j, 2]
+        d = math.sqrt(dx * dx + dy * dy + dz * dz)
+        f = cs * (1.0 - d / dm) * 0.5 * (ds_node[i] + ds_node[j]) / d
+        g[i, 0] += f * dx
+        g[i, 1] += f * dy
+        g[i, 2] += f * dz
+        g[j, 0] -= f * dx
+        g[j, 1] -= f * dy
+        g[j, 2] -= f * dz
+
+
+@nb.njit(**_JIT)
+def add_repulsion_stiffness(X, pairs, ds_node, dm, cs, J):  # pragma: no cover - compiled
+    """Add each pair's normal stiffness -C_s w / D_m e e^T to both points' own blocks.
+
+    J (N, 3, 6, 6) is a load Jacobian laid out as :func:`flagsim.kernels.rod.load_jacobian`
+    (J[k, 1, :3, :3] = dg_k / dX_k).  Only the part along the line of centres, which is
+    negative definite (it resists approach), and only the self blocks: the transverse part
+    (the force turning with the pair) is positive and stays explicit, and the cross blocks
+    (dg_i / dX_j) would couple different flagella's rows.  Why that is stable: for the
+    pair's relative motion the self blocks give a rate above the true one, as the two
+    points' mobilities nearly cancel (docs/stability.md).
+    """
+    for p in range(pairs.shape[0]):
+        i, j = pairs[p, 0], pairs[p, 1]
+        dx = X[i, 0] - X[j, 0]
+        dy = X[i, 1] - X[j, 1]
+        dz = X[i, 2] - X[j, 2]
+        d = math.sqrt(dx * dx + dy * dy + dz * dz)
+        e = (dx / d, dy / d, dz / d)
+        k = cs * 0.5 * (ds_node[i] + ds_node[j]) / dm
+        for r in range(3):
+            for c in range(3):
+                J[i, 1, r, c] -= k * e[r] * e[c]
+                J[j, 1, r, c] -= k * e[r] * e[c]

@@ -197,3 +197,58 @@ def hold_motors(X, D, nodes, position, base, angle):  # pragma: no cover - compi
             D[k, 0, j] = c * base[i, 0, j] + s * base[i, 1, j]
             D[k, 1, j] = c * base[i, 1, j] - s * base[i, 0, j]
             D[k, 2, j] = base[i, 2, j]
+
+
+@nb.njit(**_JIT)
+def _nudge(X, D, k, dof, h):  # pragma: no cover - compiled
+    """Move node k by h along lab axis dof (0-2), or turn its triad by h about axis dof - 3."""
+    if dof < 3:
+        X[k, dof] += h
+        return
+    c = dof - 3
+    cs, sn = math.cos(h), math.sin(h)
+    p, q = (c + 1) % 3, (c + 2) % 3
+    for i in range(3):
+        vp, vq = D[k, i, p], D[k, i, q]
+        D[k, i, p] = cs * vp - sn * vq
+        D[k, i, q] = sn * vp + cs * vq
+
+
+@nb.njit(**_JIT)
+def load_jacobian(X, D, seg, ds, a, b, omega0, hx, ht):  # pragma: no cover - compiled
+    """Jacobian of :func:`loads`: J (N, 3, 6, 6), J[k, c] = d(g, m)_k / d(X, theta)_{k+c-1}.
+
+    theta is the rotation vector (lab frame) turning a node's triad, as in
+    :func:`rotate_frames`.  A node's loads depend only on itself and its two neighbours, so
+    nodes three apart are perturbed together (three colours x six unknowns x two signs:
+    36 load evaluations); central differences of step hx (um) and ht (rad).  Blocks that
+    would reach past a rod's end, or into another rod packed beside it, come out zero.
+    """
+    n = X.shape[0]
+    nseg = seg.size
+    J = np.zeros((n, 3, 6, 6))
+    Xp = X.copy()
+    Dp = D.copy()
+    gp, mp = np.empty((n, 3)), np.empty((n, 3))
+    gm, mm = np.empty((n, 3)), np.empty((n, 3))
+    om, si = np.empty((nseg, 3)), np.empty((nseg, 3))
+    for colour in range(3):
+        for dof in range(6):
+            h = hx if dof < 3 else ht
+            for k in range(colour, n, 3):
+                _nudge(Xp, Dp, k, dof, h)
+            loads(Xp, Dp, seg, ds, a, b, omega0, gp, mp, om, si)
+            for k in range(colour, n, 3):
+                Xp[k] = X[k]
+                Dp[k] = D[k]
+                _nudge(Xp, Dp, k, dof, -h)
+            loads(Xp, Dp, seg, ds, a, b, omega0, gm, mm, om, si)
+            for k in range(colour, n, 3):
+                Xp[k] = X[k]
+                Dp[k] = D[k]
+                for r in range(max(k - 1, 0), min(k + 2, n)):
+                    c = k - r + 1
+                    for i in range(3):
+                        J[r, c, i, dof] = (gp[r, i] - gm[r, i]) / (2.0 * h)
+                        J[r, c, 3 + i, dof] = (mp[r, i] - mm[r, i]) / (2.0 * h)
+    return J

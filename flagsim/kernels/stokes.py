@@ -175,3 +175,42 @@ def rs_u_soa(t, s, g, m, eps: float, mu: float, out) -> None:
 def soa(a: np.ndarray) -> np.ndarray:
     """(n, 3) -> contiguous float64 (3, n)."""
     return np.ascontiguousarray(np.asarray(a, dtype=np.float64).T)
+
+
+@nb.njit(cache=True, boundscheck=False, error_model="numpy")
+def pair_mobility(dx, dy, dz, eps, mu, out):  # pragma: no cover - compiled
+    """out (6, 6) <- the regularized mobility of one pair, x = target - source = (dx, dy, dz).
+
+    (u, w) at the target = out @ (g, m) at the source: the Stokeslet, rotlet and dipole terms
+    of the module docstring as a matrix.  It is symmetric under swapping target and source
+    with transposition, and positive definite summed over a set of blobs.
+    """
+    e2 = eps * eps
+    r2 = dx * dx + dy * dy + dz * dz
+    ir = 1.0 / math.sqrt(r2 + e2)
+    ir3 = ir * ir * ir
+    ir5 = ir3 * ir * ir
+    ir7 = ir5 * ir * ir
+    k = 1.0 / (8.0 * math.pi * mu)
+    a = (r2 + 2.0 * e2) * ir3 * k
+    c = (r2 + 2.5 * e2) * ir5 * k
+    d1 = (2.5 * e2 * e2 - 1.75 * e2 * r2 - 0.5 * r2 * r2) * ir7 * k
+    d2 = (1.5 * r2 + 5.25 * e2) * ir7 * k
+    x = (dx, dy, dz)
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = x[i] * x[j] * ir3 * k
+            out[3 + i, 3 + j] = d2 * x[i] * x[j]
+        out[i, i] += a
+        out[3 + i, 3 + i] += d1
+    # m x x = -[x]_x m (rotlet) and g x x = -[x]_x g (w from g): the same block
+    for i, j, s in ((0, 1, 1.0), (0, 2, -1.0), (1, 2, 1.0)):
+        kk = 3 - i - j  # the third index
+        v = s * c * x[kk]  # -c [x]_x has entry (i, j) = c * eps_ijk x_k
+        out[i, 3 + j] = v
+        out[j, 3 + i] = -v
+        out[3 + i, j] = v
+        out[3 + j, i] = -v
+    for i in range(3):
+        out[i, 3 + i] = 0.0
+        out[3 + i, i] = 0.0

@@ -104,6 +104,16 @@ class FrameSpec:
                 "f8",
                 {"long_name": "material triad: D[..., i, :] is the director D^(i+1)"},
             )
+        if self.scene.n_flagella > 1:
+            v["contact_force"] = (
+                ("flagellum",),
+                "f8",
+                {
+                    "units": "g um s-2",
+                    "long_name": "sum of the magnitudes of the repulsive forces on the "
+                    "flagellum's points (1 g um s-2 = 1000 pN)",
+                },
+            )
         if self.has_polymorph:
             v["polymorph"] = (
                 ("flagellum", "segment"),
@@ -154,6 +164,9 @@ class FrameSpec:
         }
         if self.triads:
             out["D"] = _pad(state.D, self._nodes)
+        if sc.n_flagella > 1:
+            norms = np.sqrt((model.g_contact**2).sum(axis=1))
+            out["contact_force"] = np.add.reduceat(norms, sc.offsets[:-1])
         if self.has_polymorph:
             out["polymorph"] = _pad(model.polymorph_state(), self._segs, fill=-1)
         if self.n_tracers:

@@ -172,7 +172,7 @@ def load_checkpoint(path: Path):
 
 def run_status(sim) -> dict:
     """How far the run got: steps done and whether it reached its end (1) or not (0), and an
-    adaptive stepper's accepted and rejected substeps."""
+    adaptive or implicit stepper's accepted and rejected substeps."""
     status = {
         "steps_done": sim.step,
         "t_reached_s": sim.t,
@@ -181,6 +181,8 @@ def run_status(sim) -> dict:
     for key in ("accepted", "rejected"):
         if hasattr(sim.stepper, key):
             status[f"substeps_{key}"] = getattr(sim.stepper, key)
+    if hasattr(sim.stepper, "factorizations"):  # the implicit stepper's refreshes
+        status["factorizations"] = sim.stepper.factorizations
     if sim.stop_reason:
         status["stop_reason"] = sim.stop_reason
     return status

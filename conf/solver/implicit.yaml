@@ -1,0 +1,7 @@
+# Linearly implicit Euler with the mobility's blocks of 8 nodes implicit (the default; the
+# step comes from the resolution preset).  flagsim.dynamics.implicit, docs/stability.md.
+integrator: implicit
+block: 8
+refresh: 20
+max_strain: 1.0
+allow_unstable: false

@@ -1,0 +1,95 @@
+"""The large-step integrator against the paper's forward Euler, at the paper's physics.
+
+    python experiments/large_step.py                  # every case (about 40 min on 2 cores)
+    python experiments/large_step.py --cases fig5     # one flagellum only (about 10 min)
+
+Cases (issue 9's accuracy bars): four flagella on the Fig. 8 ring for 40 ms, and one
+flagellum through Fig. 5's motor reversal (0-0.1 s).  Each run is a `flagsim` job in
+OUT/CASE/NAME (default results/large_step), started with resume=true, so a finished run is
+reused and a killed one continues.  The reference is `solver=euler` (forward Euler at
+1e-7 s); the table gives, for every other run, the largest distance of any flagellum's tip
+from the reference's over the output times (every 1 ms), the mean flux over the run's last
+half against the reference's, and the wall time of the job (as it ran, whatever else the
+machine was doing: time speed with `flagsim-bench speedup`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+CASES = {
+    "fig8": ["experiment=fig8", "t_end=0.04", "tracers.count=0"],
+    "fig5": ["experiment=fig5", "t_end=0.1", "tracers.count=0"],
+}
+RUNS = {  # name: overrides; the first is the reference
+    "euler_1e-7": ["solver=euler"],
+    "implicit_5e-6": [],
+    "implicit_1e-5": ["solver.dt=1e-5"],
+    "quick_1e-5": ["resolution=quick"],
+    "quick_2e-5": ["resolution=quick", "solver.dt=2e-5"],
+}
+
+
+def run(out: Path, case: str, name: str) -> Path:
+    """The job's directory, after running (or resuming) it."""
+    job = out / case / name
+    args = [*CASES[case], *RUNS[name], "output.every=1e-3", "output.progress=false"]
+    start = time.perf_counter()
+    subprocess.run(
+        [sys.executable, "-m", "flagsim.cli.main", *args, f"hydra.run.dir={job}", "resume=true"],
+        check=True,
+    )
+    wall = job / "wall_s.json"
+    if not wall.exists():  # the first run's wall time; a resumed or reused run keeps it
+        wall.write_text(json.dumps(time.perf_counter() - start))
+    return job
+
+
+def compare(ref: xr.Dataset, ds: xr.Dataset) -> dict:
+    t = np.intersect1d(ref.time.values.round(9), ds.time.values.round(9))
+    a = ref.assign_coords(time=ref.time.values.round(9)).sel(time=t)
+    b = ds.assign_coords(time=ds.time.values.round(9)).sel(time=t)
+    tip = float(np.sqrt(((a.tip - b.tip) ** 2).sum("xyz")).max())
+    late = slice(t[-1] / 2, None)
+    fa, fb = float(a.flux.sel(time=late).mean()), float(b.flux.sel(time=late).mean())
+    return {
+        "max_tip_error_um": tip,
+        "flux_last_half_um3_s": fb,
+        "flux_error": (fb - fa) / abs(fa),
+    }
+
+
+def main(argv: list[str] | None = None) -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--out", type=Path, default=Path("results/large_step"))
+    p.add_argument("--cases", nargs="+", choices=list(CASES), default=list(CASES))
+    p.add_argument("--runs", nargs="+", choices=list(RUNS)[1:], default=list(RUNS)[1:])
+    args = p.parse_args(argv)
+    print("| case | run | dt_s | wall_s | max_tip_error_um | flux_um3_s | flux_error | "
+          "rejected | factorizations |\n|---|---|---|---|---|---|---|---|---|")
+    for case in args.cases:
+        jobs = {name: run(args.out, case, name) for name in [next(iter(RUNS)), *args.runs]}
+        with xr.open_dataset(jobs["euler_1e-7"] / "result.h5", engine="h5netcdf") as ref:
+            ref = ref.load()
+        for name, job in jobs.items():
+            with xr.open_dataset(job / "result.h5", engine="h5netcdf") as ds:
+                row = compare(ref, ds)
+                wall = json.loads((job / "wall_s.json").read_text())
+                print(
+                    f"| {case} | {name} | {ds.attrs['dt_s']:.3g} | {wall:.0f} | "
+                    f"{row['max_tip_error_um']:.2g} | {row['flux_last_half_um3_s']:.2f} | "
+                    f"{row['flux_error']:+.2%} | {ds.attrs.get('substeps_rejected', '')} | "
+                    f"{ds.attrs.get('factorizations', '')} |"
+                )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,266 @@
+"""The large-step integrator: linearly implicit Euler with a cluster-Jacobi mobility.
+
+One step (``solver.integrator=implicit``) is
+
+    y+ = y + h (I - h M_c J)^-1 f(y),
+
+f(y) the rod-fluid velocities (the full regularized Stokes sums, as Euler's), J the
+Jacobian of the elastic loads (block-tridiagonal along each rod, plus the contact pairs'
+normal stiffness) and M_c the regularized mobility, slip included, kept only within
+clusters: blocks of ``block`` consecutive nodes of one rod, merged with the blocks of other
+rods that come within ``reach`` x eps of them (:func:`clusters`).  The stiff modes of a rod
+are a few blobs long (NUMERICS.md, "Taking large steps"), so M_c J holds them: the stable
+step is ~100 x Euler's limit for blocks of 8 nodes at the paper's physics and grows as
+(block ds / eps)^2.7 (docs/stability.md), whereas a band of M (indefinite) is worse than
+explicit.  Near another flagellum a rod's stiff modes move that flagellum's points almost as
+much as its own, which is why close blocks of different rods share a cluster: without it two
+flagella 0.17 um apart go unstable at 1e-5 s.  The far field and everything slow stay
+explicit, in f.  The step is first order whatever J and M_c are (a W-method), so the
+Jacobian and the sparse LU factorization are reused for ``refresh`` steps, turned with each
+node's triad in between (co-rotation, below), and refreshed early when the substep changes
+or points of two flagella come into contact that the factorization does not cover.
+
+Motor nodes' rows are the identity with their prescribed increment on the right, so the
+motor turns exactly and its neighbours respond to it implicitly; the triads turn by the
+solved rotation vectors (Rodrigues), orthonormal to round-off; a state at rest (f = 0)
+stays exactly at rest.
+
+A substep whose factorization is singular, whose solution is not finite, or which moves a
+point by more than ``max_move`` x eps or turns a triad by more than ``max_turn`` rad (far
+past any physical motion in one step; the signature of an unstable step) is rejected: the
+state is kept, the substep halves (down to dt / 2^``max_halvings``, then
+:class:`BlowupError`) and doubles again at each scheduled refresh.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.linalg import splu
+
+from flagsim.dynamics.rhs import Model, State
+from flagsim.dynamics.steppers import BlowupError
+from flagsim.kernels.contact import close_pairs
+from flagsim.kernels.implicit import implicit_coo
+from flagsim.kernels.rod import rotate_frames
+from flagsim.model.scene import Scene
+
+
+def node_blocks(scene: Scene, block: int) -> tuple[np.ndarray, np.ndarray]:
+    """First node and size of each block of at most ``block`` nodes within one flagellum."""
+    starts, sizes = [], []
+    for f in range(scene.n_flagella):
+        lo, hi = int(scene.offsets[f]), int(scene.offsets[f + 1])
+        for s in range(lo, hi, block):
+            starts.append(s)
+            sizes.append(min(block, hi - s))
+    return np.array(starts, dtype=np.int64), np.array(sizes, dtype=np.int64)
+
+
+def clusters(
+    scene: Scene, X: np.ndarray, block: int, reach: float, cap: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Disjoint clusters of nodes for the implicit mobility: (members, cstart).
+
+    Blocks of ``block`` consecutive nodes of one flagellum (:func:`node_blocks`), then blocks
+    of different flagella with points closer than ``reach`` (um) merged, closest first, as
+    long as a cluster stays within ``cap`` nodes: near another flagellum a rod's stiff modes
+    move its neighbour's points too (their mobilities are close to a point's own), and that
+    coupling must be implicit as well.  Cluster q is members[cstart[q]:cstart[q + 1]].
+    """
+    start, size = node_blocks(scene, block)
+    parent = np.arange(start.size)
+    nodes = size.copy()
+    if scene.n_flagella > 1 and reach > 0:
+        of = np.repeat(np.arange(start.size), size)  # block of each node
+        pairs = close_pairs(X, scene.owner, reach)
+        if pairs.shape[0]:
+            d = np.linalg.norm(X[pairs[:, 0]] - X[pairs[:, 1]], axis=1)
+            order = np.argsort(d)
+            _, first = np.unique(of[pairs[order]], axis=0, return_index=True)
+            for i, j in of[pairs[order[np.sort(first)]]]:
+                ri, rj = _root(parent, i), _root(parent, j)
+                if ri != rj and nodes[ri] + nodes[rj] <= cap:
+                    parent[rj] = ri
+                    nodes[ri] += nodes[rj]
+    roots = np.array([_root(parent, q) for q in range(start.size)])
+    groups = np.argsort(roots, kind="stable")
+    members = np.concatenate([np.arange(start[q], start[q] + size[q]) for q in groups])
+    cstart = np.concatenate([[0], np.cumsum(nodes[np.unique(roots)])]).astype(np.int64)
+    return members.astype(np.int64), cstart
+
+
+def _root(parent: np.ndarray, i: int) -> int:
+    while parent[i] != i:
+        parent[i] = parent[parent[i]]
+        i = parent[i]
+    return int(i)
+
+
+class LinearlyImplicit:
+    """The linearly implicit block-Jacobi stepper (module docstring).
+
+    ``h`` (s) is the substep in force (inf: the loop's dt); it is saved in checkpoints.
+    Counters since this process started: ``accepted`` and ``rejected`` substeps and
+    ``factorizations``.
+    """
+
+    def __init__(
+        self,
+        block: int = 8,
+        refresh: int = 20,
+        reach: float = 3.0,
+        max_move: float = 0.25,
+        max_turn: float = 0.25,
+        max_halvings: int = 10,
+    ):
+        self.block = block
+        self.refresh = refresh
+        self.reach = reach
+        self.max_move = max_move
+        self.max_turn = max_turn
+        self.max_halvings = max_halvings
+        self.h = math.inf
+        self.accepted = 0
+        self.rejected = 0
+        self.factorizations = 0
+        self._lu = None
+        self._scene = None
+
+    def _prepare(self, model: Model) -> None:
+        sc = model.scene
+        self._scene = sc
+        self._slip = 1.0 / (sc.fluid.drag * sc.ds_node)
+        self._held = np.zeros(sc.n_nodes, dtype=bool)
+        self._held[model.motor_increments(0.0, 0.0)[0]] = True
+
+    def _factor(self, model: Model, state: State, h: float) -> None:
+        sc = model.scene
+        members, cstart = clusters(sc, state.X, self.block, self.reach * sc.eps, 4 * self.block)
+        cluster = np.empty(sc.n_nodes, dtype=np.int64)
+        cluster[members] = np.repeat(np.arange(cstart.size - 1), np.diff(cstart))
+        J = model.load_jacobian(state)
+        xstart, xcol, xblock = _contact_cross_blocks(model, state.X, cluster)
+        rows, cols, vals = implicit_coo(
+            state.X,
+            members,
+            cstart,
+            sc.owner,
+            J,
+            xstart,
+            xcol,
+            xblock,
+            self._slip,
+            self._held,
+            h,
+            sc.eps,
+            sc.fluid.viscosity,
+        )
+        n = 6 * sc.n_nodes
+        A = sp.csc_matrix((vals, (rows, cols)), shape=(n, n))
+        self.factorizations += 1
+        self._h_factored = h
+        self._covered = np.zeros(sc.n_nodes, dtype=bool)
+        self._covered[model.pairs.ravel()] = True
+        self._D_factored = state.D.copy()
+        try:
+            self._lu = splu(A, permc_spec="COLAMD")
+        except RuntimeError:  # exactly singular
+            self._lu = None
+
+    def _stale(self, model: Model, h: float, scheduled: bool) -> bool:
+        if self._lu is None or scheduled or h != self._h_factored:
+            return True
+        return model.pairs.shape[0] > 0 and not self._covered[model.pairs.ravel()].all()
+
+    def _solve(self, model: Model, state: State, t: float, h: float, scheduled: bool):
+        """Increments (N, 6) and tracer velocities of one substep, or None if it fails."""
+        V, W, U = model.rates(state, t)
+        if self._stale(model, h, scheduled):
+            self._factor(model, state, h)
+        if self._lu is None:
+            return None, U
+        # Co-rotation: each node's triad has turned by R_k = D_k^T D_k(factored) since the
+        # factorization, and loads and mobility turn with their nodes, so
+        # (I - h A_now)^-1 ~ R (I - h A_factored)^-1 R^T: the spinning rod's operator
+        # follows it between refreshes.
+        R = np.einsum("kji,kjl->kil", state.D, self._D_factored)
+
+        rhs = h * np.hstack([V, W])
+        nodes, motor = model.motor_increments(t, t + h)
+        rhs[nodes] = motor
+        local = np.einsum("kji,kaj->kai", R, rhs.reshape(-1, 2, 3))
+        x = self._lu.solve(local.ravel())
+        dq = np.einsum("kij,kaj->kai", R, x.reshape(-1, 2, 3)).reshape(-1, 6)
+        return (dq if self._acceptable(dq, model) else None), U
+
+    def _acceptable(self, dq: np.ndarray, model: Model) -> bool:
+        if not np.isfinite(dq).all():
+            return False
+        move = np.abs(dq[:, :3]).max(initial=0.0) / model.scene.eps
+        turn = np.sqrt((dq[:, 3:] ** 2).sum(axis=1)).max(initial=0.0)
+        return move <= self.max_move and turn <= self.max_turn
+
+    def __call__(self, model: Model, state: State, t: float, dt: float) -> State:
+        if self._scene is not model.scene:
+            self._prepare(model)
+        t_end = t + dt
+        # Refreshes fall on whole multiples of `refresh` steps, so a run resumed from a
+        # checkpoint (a multiple of the output cadence) repeats the uninterrupted one.
+        scheduled = round(t / dt) % self.refresh == 0
+        if self.h > dt:
+            self.h = dt
+        elif scheduled and self.h < dt:  # grow back after a quiet spell
+            self.h = min(dt, 2 * self.h)
+        while t < t_end - 1e-9 * dt:
+            h = min(self.h, t_end - t)
+            dq, U = self._solve(model, state, t, h, scheduled)
+            scheduled = False
+            if dq is None:
+                self.rejected += 1
+                self._lu = None
+                self.h = h / 2
+                if self.h < dt / 2**self.max_halvings:
+                    raise BlowupError(
+                        f"the implicit step failed at t = {t:.6g} s even at a substep of "
+                        f"{h:.3g} s (dt / 2^{self.max_halvings}): the rods are folding or "
+                        "blowing up there; check the scene, or lower solver.dt"
+                    )
+                continue
+            state = _moved(model, state, dq, h, U, t + h)
+            t += h
+            self.accepted += 1
+        return state
+
+
+def _moved(model: Model, state: State, dq: np.ndarray, h: float, U, t1: float) -> State:
+    """``state`` moved by the increments dq (N, 6) and tracers by h U, motors set for t1."""
+    D = np.empty_like(state.D)
+    rotate_frames(state.D, dq[:, 3:], 1.0, D)
+    new = State(state.X + dq[:, :3], D, state.P + h * U)
+    model.constrain(new, t1)
+    return new
+
+
+def _contact_cross_blocks(model: Model, X: np.ndarray, cluster: np.ndarray):
+    """The contact pairs' cross stiffness dg_i/dX_j = C_s w / D_m e e^T, for pairs whose
+    points share a cluster, as extra blocks sorted by row: (xstart (N+1,), xcol, xblock).
+
+    With both points' mobilities implicit, the self blocks alone would make the pair's
+    relative motion only half implicit (their mobilities nearly cancel in it); with the
+    cross blocks the pair's normal stiffness is implicit exactly.
+    """
+    sc = model.scene
+    pairs = model.pairs[cluster[model.pairs[:, 0]] == cluster[model.pairs[:, 1]]]
+    i, j = pairs[:, 0], pairs[:, 1]
+    e = X[i] - X[j]
+    e /= np.linalg.norm(e, axis=1)[:, None]
+    k = sc.contact.stiffness * 0.5 * (sc.ds_node[i] + sc.ds_node[j]) / sc.contact.distance
+    blocks = np.zeros((2 * i.size, 6, 6))
+    blocks[:, :3, :3] = np.tile(k[:, None, None] * e[:, :, None] * e[:, None, :], (2, 1, 1))
+    row, col = np.concatenate([i, j]), np.concatenate([j, i])
+    order = np.argsort(row, kind="stable")
+    xstart = np.searchsorted(row[order], np.arange(sc.n_nodes + 1)).astype(np.int64)
+    return xstart, col[order].astype(np.int64), blocks[order]

@@ -1,0 +1,184 @@
+"""The large-step integrator: its pieces against independent computations, its order, and
+steps where forward Euler blows up."""
+
+import numpy as np
+import pytest
+
+import flagsim
+from flagsim.config.build import ConfigError, build_scene_from, to_config
+from flagsim.dynamics.implicit import LinearlyImplicit, node_blocks
+from flagsim.dynamics.rhs import Model
+from flagsim.dynamics.stability import euler_limit
+from flagsim.dynamics.steppers import STEPPERS, BlowupError
+from flagsim.hydro import rs_velocities
+from flagsim.kernels.rod import loads, rotate_frames
+from flagsim.kernels.stokes import pair_mobility
+
+from .conftest import straight
+from .test_steppers import run_to
+
+SHORT = {"flagellum": {"filament": {"length": 2.94}}, "discretization": {"ds": 0.1}}
+
+
+def _model(cfg=SHORT) -> Model:
+    return Model(build_scene_from(to_config(cfg)))
+
+
+def test_pair_mobilities_make_the_kernels_sums():
+    """Pair by pair, M (g, m) must be the regularized Stokes sums themselves."""
+    rng = np.random.default_rng(0)
+    X = rng.normal(size=(12, 3)) * 0.3
+    g, m = rng.normal(size=(12, 3)), rng.normal(size=(12, 3))
+    eps, mu = 0.105, 1e-6
+    M = np.zeros((72, 72))
+    P = np.empty((6, 6))
+    for i in range(12):
+        for j in range(12):
+            pair_mobility(*(X[i] - X[j]), eps, mu, P)
+            M[6 * i : 6 * i + 6, 6 * j : 6 * j + 6] = P
+    uw = M @ np.hstack([g, m]).ravel()
+    u, w = rs_velocities(X, X, g, m, eps, mu)
+    np.testing.assert_allclose(uw.reshape(12, 6), np.hstack([u, w]), rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(M, M.T, atol=1e-12 * np.abs(M).max())  # reciprocity
+    assert np.linalg.eigvalsh(M).min() > 0  # positive definite
+
+
+def test_blocks_stay_within_one_flagellum():
+    model = _model({**SHORT, "scene": {"layout": "parallel"}})
+    start, size = node_blocks(model.scene, 8)
+    owner = model.scene.owner
+    assert size.sum() == model.scene.n_nodes and size.max() == 8
+    assert all(owner[s] == owner[s + n - 1] for s, n in zip(start, size, strict=True))
+
+
+def test_load_jacobian_predicts_the_change_of_the_loads():
+    """J applied to a random small motion (positions and triad turns) against the loads'
+    change along it, the triads turned exactly (Rodrigues)."""
+    model = _model()
+    sc = model.scene
+    rng = np.random.default_rng(1)
+    state = model.initial_state()
+    state.X += 1e-3 * rng.normal(size=state.X.shape)  # away from equilibrium
+    J = model.load_jacobian(state)
+    dq = rng.normal(size=(sc.n_nodes, 6))
+
+    def loads_at(s):
+        D = np.empty_like(state.D)
+        rotate_frames(state.D, dq[:, 3:], s, D)
+        g, m = np.zeros((sc.n_nodes, 3)), np.zeros((sc.n_nodes, 3))
+        om, si = np.zeros((sc.seg.size, 3)), np.zeros((sc.seg.size, 3))
+        loads(state.X + s * dq[:, :3], D, sc.seg, sc.ds, sc.a, sc.b, model.omega0, g, m, om, si)
+        return np.hstack([g, m])
+
+    h = 1e-7
+    change = (loads_at(h) - loads_at(-h)) / (2 * h)
+    predicted = np.zeros_like(change)
+    for k in range(sc.n_nodes):
+        for c in range(3):
+            j = k + c - 1
+            if 0 <= j < sc.n_nodes:
+                predicted[k] += J[k, c] @ dq[j]
+    assert np.abs(predicted - change).max() < 1e-6 * np.abs(change).max()
+
+
+def test_contact_stiffness_resists_approach_along_the_line_of_centres():
+    model = _model({**SHORT, "scene": {"layout": "parallel", "separation": 0.05}})
+    state = model.initial_state()
+    model.loads(state.X, state.D, 0.0)
+    assert model.contact_pairs > 0
+    J = model.load_jacobian(state)
+    i, j = model.pairs[0]
+    e = state.X[i] - state.X[j]
+    e /= np.linalg.norm(e)
+    bare = Model(model.scene).load_jacobian(state)  # no loads call: no pairs known
+    k = e @ (J[i, 1, :3, :3] - bare[i, 1, :3, :3]) @ e
+    assert k < 0  # pushing i away from j lowers the repulsion on i
+
+
+def test_a_state_at_rest_stays_exactly_at_rest():
+    model = _model({**SHORT, "motor": {"rate": 0.0}})
+    state = run_to(LinearlyImplicit(), model, 2e-3, 1e-4)
+    np.testing.assert_allclose(state.X, model.scene.X0, atol=1e-13)
+
+
+def test_motor_exact_and_triads_orthonormal_at_large_steps():
+    model = _model({**SHORT, "motor": {"rate": 300.0}})
+    stepper = LinearlyImplicit()
+    dt = 2e-5
+    state = run_to(stepper, model, 4e-3, dt)
+    k = model.scene.motor_node[0]
+    np.testing.assert_allclose(state.X[k], model.scene.X0[k], atol=1e-14)
+    angle = 2 * np.pi * 300.0 * 4e-3
+    c, s = np.cos(angle), np.sin(angle)
+    D0 = model.scene.D0[k]
+    np.testing.assert_allclose(state.D[k, 0], c * D0[0] + s * D0[1], atol=1e-12)
+    gram = np.einsum("kij,klj->kil", state.D, state.D)
+    np.testing.assert_allclose(gram, np.broadcast_to(np.eye(3), gram.shape), atol=1e-13)
+
+
+def test_the_implicit_step_converges_at_first_order(short_rod):
+    """A straight rod relaxing toward its intrinsic helix while the motor turns, at steps
+    from 1 to 4 times forward Euler's limit."""
+    from flagsim.model.polymorph import TABLE_I
+
+    form = TABLE_I["normal"]
+    model = Model(straight(short_rod(), (0.0, form.kappa0, form.tau0)))
+    t_end, dt = 1.6e-4, 8e-6
+    reference = run_to(STEPPERS["heun"], model, t_end, 5e-8).X
+    errors = [
+        np.abs(run_to(LinearlyImplicit(refresh=1), model, t_end, dt / k).X - reference).max()
+        for k in (1, 2, 4)
+    ]
+    assert errors[0] / errors[1] == pytest.approx(2.0, rel=0.3)
+    assert errors[1] / errors[2] == pytest.approx(2.0, rel=0.3)
+
+
+def test_bounded_and_accurate_at_thirty_times_the_step_where_euler_blows_up():
+    model = _model()
+    dt = 30 * euler_limit(model.scene)[0]
+    t_end = 200 * dt
+    with np.errstate(all="ignore"):
+        euler = run_to(STEPPERS["euler"], model, t_end, dt)
+    assert not (np.isfinite(euler.X).all() and np.abs(model.sigma).max() < 1)
+    stepper = LinearlyImplicit()
+    state = run_to(stepper, model, t_end, dt)
+    assert stepper.rejected == 0 and np.abs(model.sigma).max() < 0.05
+    fine = run_to(STEPPERS["euler"], model, t_end, dt / 40)
+    # at 100 steps a motor turn: within 2 % of the rod's length of Euler at 1/40 of the step
+    assert np.abs(state.X - fine.X).max() < 0.05
+
+
+def test_a_failing_step_is_retried_smaller_and_then_stops_clearly():
+    model = _model()
+    picky = LinearlyImplicit(max_turn=1e-3)  # any turn of more than 1 mrad a step "fails"
+    run_to(picky, model, 1e-3, 4e-5)  # the motor turns 25 mrad a step
+    assert picky.rejected > 0 and picky.accepted > 1e-3 / 4e-5
+    hopeless = LinearlyImplicit(max_turn=1e-9, max_halvings=3)
+    with pytest.raises(BlowupError, match=r"implicit step failed at t = .* substep"):
+        run_to(hopeless, _model(), 1e-3, 4e-5)
+
+
+def test_a_step_past_the_implicit_limit_is_refused_naming_it():
+    with pytest.raises(ConfigError, match=r"limit .* of the implicit stepper .* solver\.block"):
+        flagsim.simulate({**SHORT, "solver": {"integrator": "implicit", "dt": 1e-2}})
+
+
+def test_two_flagella_through_contact_track_euler_and_record_the_contact_force():
+    """Two flagella whose axes converge by 10 degrees touch after ~12 ms: at 100 x Euler's
+    step the implicit run follows Euler's through the contact, and records the repulsion."""
+    cfg = {
+        **SHORT,
+        "scene": {"layout": "angled", "separation": 0.6, "half_angle": -5.0},
+        "t_end": 0.02,
+        "output": {"every": 1e-3},
+    }
+    runs = {
+        name: flagsim.simulate({**cfg, "solver": {"integrator": name, "dt": dt}})
+        for name, dt in (("implicit", 2e-5), ("euler", 2e-7))
+    }
+    for ds in runs.values():
+        assert ds.attrs["complete"] == 1 and np.isfinite(ds.X.values).all()
+        assert (ds.contact_force.values[-5:] > 0).all()  # in contact over the last 5 ms
+    implicit, euler = runs["implicit"], runs["euler"]
+    assert implicit.attrs["substeps_rejected"] == 0
+    assert np.abs(implicit.X.values - euler.X.values).max() < 0.05  # um
