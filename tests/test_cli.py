@@ -76,3 +76,23 @@ def test_simulate_takes_a_plain_dict_and_refuses_bad_values():
         flagsim.simulate({"discretization": {"ds": 0.0}})
     with pytest.raises(ConfigError, match="fluid"):
         flagsim.simulate({"fluid": {"viscosity": -1.0}})
+
+
+def test_a_new_form_from_the_command_line_and_from_python(tmp_path):
+    """+polymorph.forms.NAME={pitch, radius, handedness} (the command line) and the same
+    mapping from Python (as in a YAML experiment) make the rest form."""
+    form = "{pitch:1.5,radius:0.3,handedness:-1}"
+    p = flagsim_cli(
+        tmp_path, f"+polymorph.forms.wide={form}", "flagellum.filament.form=wide", "t_end=0", *QUICK
+    )
+    assert p.returncode == 0, p.stderr
+    with xr.open_dataset(tmp_path / "result.h5", engine="h5netcdf") as ds:
+        radial = (ds.X.values[0, 0, :, 0] ** 2 + ds.X.values[0, 0, :, 1] ** 2) ** 0.5
+    assert radial.max() == pytest.approx(0.3, rel=0.03)  # the helix of radius 0.3 um
+    wide = {"polymorph": {"forms": {"wide": {"pitch": 1.5, "radius": 0.3, "handedness": -1}}}}
+    ds = flagsim.simulate({**wide, "flagellum": {"filament": {"form": "wide"}}, "t_end": 0})
+    radial = (ds.X.values[0, 0, :, 0] ** 2 + ds.X.values[0, 0, :, 1] ** 2) ** 0.5
+    assert radial.max() == pytest.approx(0.3, rel=0.03)
+    bad = {"polymorph": {"forms": {"w": {"pitch": 1.5, "radus": 0.3, "handedness": 2}}}}
+    with pytest.raises(ConfigError, match=r"unknown key 'radus'.*\n.*radius is missing"):
+        flagsim.simulate(bad)

@@ -82,8 +82,9 @@ def test_load_jacobian_predicts_the_change_of_the_loads():
 
 
 def test_contact_stiffness_resists_approach_along_the_line_of_centres():
-    model = _model({**SHORT, "scene": {"layout": "parallel", "separation": 0.05}})
+    model = _model({**SHORT, "scene": {"layout": "parallel", "separation": 0.3}})
     state = model.initial_state()
+    state.X[model.scene.owner == 1, 0] -= 0.25  # pushed within D_m of each other
     model.loads(state.X, state.D, 0.0)
     assert model.contact_pairs > 0
     J = model.load_jacobian(state)

@@ -101,3 +101,24 @@ def test_twirling_straight_rod_feels_the_line_rotational_drag(short_rod):
     # ...which is the line drag zeta_r omega L plus the ends' extra (a regularized line's
     # ends turn less fluid with them than its middle does)
     assert 1.0 < torque["motor_torque"][0] / (zeta_r * omega * s[-1]) < 1.25
+
+
+def test_a_straight_filament_from_the_config_twirls_on_its_axis():
+    """radius 0 and no pitch: a straight filament, no intrinsic twist; turned by the motor
+    it stays on the axis and the motor delivers about the line's rotational drag."""
+    ds = flagsim.simulate(
+        {
+            **COARSE,
+            "polymorph": {"forms": {"straight": {"radius": 0.0, "handedness": -1}}},
+            "flagellum": {"filament": {"form": "straight", "length": 2.94}},
+            "motor": {"tether_reaction_on_fluid": False},
+            "solver": {"integrator": "implicit", "dt": 2e-5},
+            "t_end": 0.02,
+            "output": {"every": 1e-3},
+        }
+    )
+    X = ds.X.values[:, 0]
+    np.testing.assert_allclose(X[..., :2], 0.0, atol=1e-9)
+    eps, mu, length = float(ds.attrs["eps_um"]), 1e-6, float(ds.s.values[-1])
+    drag = 2 * math.pi * mu * eps**2 * 2 * math.pi * 100.0 * length
+    assert 1.0 < float(ds.motor_torque.values[-1, 0]) / drag < 1.25

@@ -99,12 +99,12 @@ def min_distance_between(ds):
 
 
 def test_contact_keeps_flagella_apart_when_they_are_pushed_together():
-    """Axes leaning 12.5 degrees toward each other: the turning helices run into each other."""
+    """Axes leaning 12 degrees toward each other: the turning helices run into each other."""
     cfg = {
         **SHORT,
         "t_end": 0.03,
         "output": {"every": 2e-4},
-        "scene": {"layout": "angled", "half_angle": -12.5, "separation": 1.2},
+        "scene": {"layout": "angled", "half_angle": -12.0, "separation": 1.2},
     }
     d_m = 0.08
     with_contact = min_distance_between(flagsim.simulate(cfg))
@@ -114,6 +114,12 @@ def test_contact_keeps_flagella_apart_when_they_are_pushed_together():
     assert with_contact[-10:].min() > 0.9 * d_m
 
 
+def test_flagella_overlapping_at_the_start_are_refused_by_name():
+    for scene in ({"layout": "ring", "radius": 0.01}, {"layout": "parallel", "separation": 0.05}):
+        with pytest.raises(ConfigError, match=r"flagella 0 and [13] overlap .* contact\.distance"):
+            scene_of(scene=scene)
+
+
 def test_no_contact_search_with_one_flagellum_or_far_apart():
     one = Model(scene_of())
     one.loads(one.scene.X0, one.scene.D0, 0.0)
@@ -121,8 +127,10 @@ def test_no_contact_search_with_one_flagellum_or_far_apart():
     far = Model(scene_of(scene={"layout": "parallel", "separation": 5.0}))
     g, _ = far.loads(far.scene.X0, far.scene.D0, 0.0)
     assert far._contact and far.contact_pairs == 0
-    near = Model(scene_of(scene={"layout": "parallel", "separation": 0.05}))
-    g, _ = near.loads(near.scene.X0, near.scene.D0, 0.0)
+    near = Model(scene_of(scene={"layout": "parallel", "separation": 0.3}))
+    X = near.scene.X0.copy()
+    X[near.scene.owner == 1, 0] -= 0.25  # pushed within D_m of each other
+    g, _ = near.loads(X, near.scene.D0, 0.0)
     assert near.contact_pairs > 0
     np.testing.assert_allclose(g.sum(0), 0.0, atol=1e-12)  # equal and opposite
 

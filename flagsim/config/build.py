@@ -18,6 +18,7 @@ from omegaconf.errors import OmegaConfBaseException
 from flagsim.config.schema import Config, FlagellumSlot
 from flagsim.dynamics.integrators import INTEGRATORS
 from flagsim.hydro import Disk
+from flagsim.kernels.contact import close_pairs
 from flagsim.model import layouts
 from flagsim.model.flagellum import Flagellum
 from flagsim.model.geometry import reference_rod
@@ -60,12 +61,38 @@ def to_config(cfg: Config | DictConfig | dict[str, Any] | None = None) -> Config
     return config
 
 
+FORM_KEYS = ("pitch", "radius", "handedness")
+
+
 def forms_from(c: Config) -> dict[str, Form]:
-    """Table I plus the user's forms (polymorph.forms), by name."""
+    """Table I plus the user's forms (polymorph.forms), by name (pitch omitted: .inf)."""
     custom = {
-        name: Form(name, f.pitch, f.radius, f.handedness) for name, f in c.polymorph.forms.items()
+        name: Form(name, float(f.get("pitch", math.inf)), float(f["radius"]), int(f["handedness"]))
+        for name, f in c.polymorph.forms.items()
     }
     return {**TABLE_I, **custom}
+
+
+def _check_form(name: str, f: Any, errors: list[str]) -> None:
+    key = f"polymorph.forms.{name}"
+    if not isinstance(f, dict):
+        errors.append(f"{key} must be a mapping {{pitch, radius, handedness}}, got {f!r}")
+        return
+    for k in sorted(set(f) - set(FORM_KEYS)):
+        errors.append(f"{key}: unknown key {k!r}; a form has {', '.join(FORM_KEYS)}")
+    for k in ("radius", "handedness"):
+        if k not in f:
+            errors.append(f"{key}.{k} is missing")
+    radius, pitch = f.get("radius", 0.0), f.get("pitch", math.inf)
+    numbers = all(isinstance(v, int | float) and not isinstance(v, bool) for v in (radius, pitch))
+    if not numbers or not (math.isfinite(radius) and radius >= 0):
+        errors.append(f"{key}.radius must be a number >= 0 (0: straight), got {radius!r}")
+    elif not pitch > 0:
+        errors.append(f"{key}.pitch must be a positive number (or .inf), got {pitch!r}")
+    elif radius > 0 and not math.isfinite(pitch):
+        errors.append(f"{key}.pitch must be finite for a helix (radius {radius} um > 0)")
+    if f.get("handedness", -1) not in (-1, 1):
+        errors.append(f"{key}.handedness must be -1 or +1, got {f['handedness']!r}")
 
 
 def n_flagella(c: Config) -> int:
@@ -93,10 +120,9 @@ def check(c: Config) -> None:
     for key in ("length", "bend_ratio", "twist_ratio"):
         positive(f"flagellum.hook.{key}", getattr(hook, key))
     for name, f in c.polymorph.forms.items():
-        positive(f"polymorph.forms.{name}.pitch", f.pitch)
-        positive(f"polymorph.forms.{name}.radius", f.radius)
-        if f.handedness not in (-1, 1):
-            errors.append(f"polymorph.forms.{name}.handedness must be -1 or +1, got {f.handedness}")
+        _check_form(name, f, errors)
+    if errors:  # the forms below need well-formed entries
+        raise ConfigError("invalid configuration:\n  - " + "\n  - ".join(errors))
     forms = forms_from(c)
 
     def known_form(key: str, name: str) -> None:
@@ -104,6 +130,12 @@ def check(c: Config) -> None:
             errors.append(f"{key}: unknown form {name!r}; known: {', '.join(forms)}")
 
     known_form("flagellum.filament.form", fil.form)
+    scheduled = c.polymorph.start is not None or c.polymorph.times is not None
+    if scheduled and fil.form in forms and forms[fil.form].radius == 0:
+        errors.append(
+            f"polymorph: a schedule scales the rest form's curvature, but the rest form "
+            f"{fil.form!r} (flagellum.filament.form) is straight; start from a helical form"
+        )
     if hook.length >= fil.length:
         errors.append(
             f"flagellum.hook.length ({hook.length} um) must be shorter than "
@@ -354,7 +386,27 @@ def build_scene_from(c: Config) -> Scene:
         fluid=Fluid(viscosity=c.fluid.viscosity, drag=c.fluid.drag),
         contact=Contact(stiffness=c.contact.stiffness, distance=c.contact.distance),
     )
+    _check_apart(scene)
     return dataclasses.replace(scene, tracers0=tracer_points(c, scene))
+
+
+def _check_apart(scene: Scene) -> None:
+    """Refuse flagella whose reference shapes come within the contact distance D_m: the
+    repulsion would fling them apart on the first steps."""
+    if scene.n_flagella < 2:
+        return
+    dm = scene.contact.distance
+    pairs = close_pairs(scene.X0, scene.owner, dm)
+    if pairs.shape[0] == 0:
+        return
+    d = np.linalg.norm(scene.X0[pairs[:, 0]] - scene.X0[pairs[:, 1]], axis=1)
+    i, j = pairs[int(np.argmin(d))]
+    raise ConfigError(
+        f"flagella {scene.owner[i]} and {scene.owner[j]} overlap at the start: points "
+        f"{d.min():.3g} um apart, within the contact distance contact.distance = {dm} um.  "
+        "Place them further apart (scene.radius, scene.separation, scene.tip_distance or "
+        "scene.flagella[i].position)."
+    )
 
 
 def flux_disk(c: Config, scene: Scene) -> Disk:

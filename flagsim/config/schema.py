@@ -8,6 +8,7 @@ or a wrong type fails at start-up naming the key.  Values are checked further by
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING
@@ -38,13 +39,6 @@ class FlagellumConfig:
 
 
 @dataclass
-class FormConfig:
-    pitch: float = MISSING  # um
-    radius: float = MISSING  # um
-    handedness: int = MISSING  # -1 left-handed, +1 right-handed
-
-
-@dataclass
 class PolymorphConfig:
     # Prescribed polymorphic transformations (Sec. II B).  No schedule while start and
     # times are both null.  Transition i starts at start + i * interval (or at times[i])
@@ -55,7 +49,11 @@ class PolymorphConfig:
     sequence: list[str] = field(default_factory=lambda: ["semicoiled", "curly1", "normal"])
     kink_speed: float = 90.0  # v_k, um/s
     flagella: list[int] | None = None  # indices (from 0) of the flagella that cycle; null: all
-    forms: dict[str, FormConfig] = field(default_factory=dict)  # extra forms by name
+    # Extra forms by name, each {pitch: um, radius: um, handedness: -1 | +1}; radius 0 is a
+    # straight filament, whose pitch (the period of its intrinsic twist) may be omitted or
+    # .inf: no intrinsic twist.  Checked by flagsim.config.build.check (untyped here so that
+    # a new form can also be given on the command line, +polymorph.forms.NAME={...}).
+    forms: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass

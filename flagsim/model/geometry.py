@@ -9,7 +9,8 @@ Construction (motor at the origin, motor axis +z):
 1. node arc lengths s_k = k ds, with ds = L / round(L / ds) so the rod ends on a node;
 2. node triads: identity on the hook, the Frenet frame (D^1 normal, D^2 binormal, D^3
    tangent) of the curve on the filament, so the strain is (0, kappa, tau) where it is
-   helical; the two agree at the hook-filament junction (normal = +x there);
+   helical; the two agree at the hook-filament junction (normal = +x there).  A straight
+   filament (radius 0) keeps the hook's frame, turned about the axis by its intrinsic twist;
 3. positions by X_{k+1} = X_k + ds D^3_{k+1/2}: zero shear and stretch by construction;
 4. intrinsic strain = the discrete strain of these triads.
 
@@ -76,7 +77,14 @@ def reference_rod(
     D = np.tile(np.eye(3), (nseg + 1, 1, 1))
 
     on_filament = s > hook_length
-    if on_filament.any():
+    if on_filament.any() and form.radius == 0:
+        # straight: the hook's (the motor's) frame, turning about the axis at the intrinsic
+        # twist (no Frenet frame on a straight line)
+        turn = form.tau0 * (s[on_filament] - hook_length)
+        c, sn = np.cos(turn), np.sin(turn)
+        D[on_filament, 0, :2] = np.stack([c, sn], axis=1)
+        D[on_filament, 1, :2] = np.stack([-sn, c], axis=1)
+    elif on_filament.any():
         # Arc length along the filament as a function of z, inverted by interpolation.
         zf = hook_length + np.linspace(0.0, filament_length, 40 * nseg + 1)
         d1, _ = _curve(zf, form, hook_length, ramp)

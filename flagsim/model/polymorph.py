@@ -10,7 +10,10 @@ import numpy as np
 
 @dataclass(frozen=True)
 class Form:
-    """A helical form: pitch P and radius R (um), handedness H (-1 left, +1 right)."""
+    """A helical form: pitch P and radius R (um), handedness H (-1 left, +1 right).
+
+    R = 0 is a straight filament; its P is the period of its intrinsic twist (infinite:
+    none)."""
 
     name: str
     pitch: float
@@ -25,6 +28,8 @@ class Form:
     @property
     def tau0(self) -> float:
         """Intrinsic twist tau0 = H P / (2pi (R^2 + (P/2pi)^2))  [1/um]; < 0 left-handed."""
+        if math.isinf(self.pitch):
+            return 0.0
         q = self.pitch / (2 * math.pi)
         return self.handedness * q / (self.radius**2 + q**2)
 
