@@ -73,8 +73,10 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--cases", nargs="+", choices=list(CASES), default=list(CASES))
     p.add_argument("--runs", nargs="+", choices=list(RUNS)[1:], default=list(RUNS)[1:])
     args = p.parse_args(argv)
-    print("| case | run | dt_s | wall_s | max_tip_error_um | flux_um3_s | flux_error | "
-          "rejected | factorizations |\n|---|---|---|---|---|---|---|---|---|")
+    print(
+        "| case | run | dt_s | wall_s | max_tip_error_um | flux_um3_s | flux_error | "
+        "rejected | factorizations |\n|---|---|---|---|---|---|---|---|---|"
+    )
     for case in args.cases:
         jobs = {name: run(args.out, case, name) for name in [next(iter(RUNS)), *args.runs]}
         with xr.open_dataset(jobs["euler_1e-7"] / "result.h5", engine="h5netcdf") as ref:

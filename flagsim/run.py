@@ -122,8 +122,10 @@ def simulate(
 
 
 def _comparable(config_yaml: str) -> dict:
-    """A stored config without the keys a resumed run may change."""
-    c = OmegaConf.to_container(OmegaConf.create(config_yaml))
+    """A stored config, completed with the defaults of keys added since it was written,
+    without the keys a resumed run may change."""
+    stored = OmegaConf.merge(OmegaConf.structured(Config), OmegaConf.create(config_yaml))
+    c = OmegaConf.to_container(stored)
     for key in ("t_end", "resume"):
         c.pop(key, None)
     c.get("output", {}).pop("overwrite", None)

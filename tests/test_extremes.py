@@ -51,8 +51,13 @@ def sensible(ds):
         ),
     ],
 )
-def test_extreme_runs_are_sensible(name, cfg):
-    ds = flagsim.simulate({**BASE, **cfg})
+@pytest.mark.parametrize(
+    "solver",
+    [{"integrator": "euler", "dt": 1e-6}, {"integrator": "implicit", "dt": 1e-5}],
+    ids=["euler", "implicit"],
+)
+def test_extreme_runs_are_sensible(name, cfg, solver):
+    ds = flagsim.simulate({**BASE, **cfg, "solver": solver})
     assert ds.attrs["complete"] == 1, name
     sensible(ds)
 

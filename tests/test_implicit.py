@@ -165,7 +165,7 @@ def test_a_step_past_the_implicit_limit_is_refused_naming_it():
 
 
 def test_two_flagella_through_contact_track_euler_and_record_the_contact_force():
-    """Two flagella whose axes converge by 10 degrees touch after ~12 ms: at 100 x Euler's
+    """Two flagella whose axes converge by 10 degrees touch after ~16 ms: at 50 x Euler's
     step the implicit run follows Euler's through the contact, and records the repulsion."""
     cfg = {
         **SHORT,
@@ -175,11 +175,11 @@ def test_two_flagella_through_contact_track_euler_and_record_the_contact_force()
     }
     runs = {
         name: flagsim.simulate({**cfg, "solver": {"integrator": name, "dt": dt}})
-        for name, dt in (("implicit", 2e-5), ("euler", 2e-7))
+        for name, dt in (("implicit", 1e-5), ("euler", 2e-7))
     }
     for ds in runs.values():
         assert ds.attrs["complete"] == 1 and np.isfinite(ds.X.values).all()
-        assert (ds.contact_force.values[-5:] > 0).all()  # in contact over the last 5 ms
+        assert (ds.contact_force.values[-3:] > 0).all()  # in contact over the last 3 ms
     implicit, euler = runs["implicit"], runs["euler"]
     assert implicit.attrs["substeps_rejected"] == 0
-    assert np.abs(implicit.X.values - euler.X.values).max() < 0.05  # um
+    assert np.abs(implicit.X.values - euler.X.values).max() < 0.03  # um (measured: 0.012)

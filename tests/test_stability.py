@@ -106,3 +106,19 @@ def test_the_enforced_limit_holds_for_a_full_length_flagellum(factor, bounded):
         worst = max(worst, float(np.abs(model.sigma).max()))
     worst = worst if np.isfinite(state.X).all() else np.inf
     assert (worst < 0.1) == bounded, worst
+
+
+def test_bounded_garbage_is_caught_by_the_shear_stretch_share_of_the_energy():
+    """A 9 um flagellum just past the stretch/shear edge (0.94 of the un-derated fit) does not
+    diverge: its strains saturate near 0.3, under the strain bound, and its flux swings by
+    thousands of um^3/s.  Before the energy-share check this run completed as if fine."""
+    cfg = {
+        "discretization": {"ds": 0.06, "eps_over_ds": 3.5},
+        "solver": {"integrator": "euler", "dt": 1.4e-6, "allow_unstable": True},
+        "t_end": 0.004,
+        "output": {"every": 2.5e-4},
+    }
+    with pytest.warns(UserWarning), pytest.raises(BlowupError, match=r"shear and stretch hold"):
+        flagsim.simulate(cfg)
+    stable = flagsim.simulate({**cfg, "solver": {"integrator": "euler", "dt": 1.0e-6}})
+    assert stable.attrs["complete"] == 1

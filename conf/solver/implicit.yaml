@@ -2,6 +2,6 @@
 # step comes from the resolution preset).  flagsim.dynamics.implicit, docs/stability.md.
 integrator: implicit
 block: 8
-refresh: 20
+refresh: 50
 max_strain: 1.0
 allow_unstable: false

@@ -255,10 +255,11 @@ def _split_row(name: str, cfg: dict, repeats: int) -> dict:
 
 
 def bench_speedup(repeats: int = 3, steps: int = 200) -> list[dict]:
-    """Wall time per simulated second at the paper's physics: forward Euler at the paper's
-    step (1e-7 s) against the implicit stepper at its default (1e-5 s, blocks of 8, refresh
-    every 20 steps, so its factorizations are amortized as in a run), for 1 and 4 flagella,
-    timed alternately from the same spun-up state; medians over ``repeats``."""
+    """Wall time per simulated second at the paper's physics: the paper's forward Euler
+    (1e-7 s, float64 sums) against `resolution=paper`'s default, the implicit stepper at
+    5e-6 s with float32 sums (blocks of 8, refresh every 50 steps, so its factorizations are
+    amortized as in a run), for 1 and 4 flagella, timed alternately from the same spun-up
+    state; medians over ``repeats``."""
     from flagsim.config.build import build_scene_from, to_config
     from flagsim.dynamics.implicit import LinearlyImplicit
     from flagsim.dynamics.rhs import Model
@@ -266,24 +267,27 @@ def bench_speedup(repeats: int = 3, steps: int = 200) -> list[dict]:
 
     rows = []
     for name, cfg in (("1 flagellum", {}), ("4 flagella, ring", {"scene": {"layout": "ring"}})):
-        model = Model(build_scene_from(to_config(cfg)))
-        state = run_steps(LinearlyImplicit(), model, model.initial_state(), 0.0, 1e-5, 100)
+        scene = build_scene_from(to_config(cfg))
+        models = {p: Model(scene, p) for p in ("float64", "float32")}
+        state = run_steps(
+            LinearlyImplicit(), models["float64"], Model(scene).initial_state(), 0.0, 1e-5, 100
+        )
         times: dict[str, list[float]] = {"euler": [], "implicit": []}
         for _ in range(repeats):
-            for key, stepper, dt in (
-                ("euler", euler, 1e-7),
-                ("implicit", LinearlyImplicit(), 1e-5),
+            for key, stepper, dt, p in (
+                ("euler", euler, 1e-7, "float64"),
+                ("implicit", LinearlyImplicit(), 5e-6, "float32"),
             ):
                 t0 = time.perf_counter()
-                run_steps(stepper, model, state, 1e-3, dt, steps)
+                run_steps(stepper, models[p], state, 1e-3, dt, steps)
                 times[key].append((time.perf_counter() - t0) / steps / dt)
         e, i = statistics.median(times["euler"]), statistics.median(times["implicit"])
         rows.append(
             {
                 "scene": name,
-                "nodes": model.scene.n_nodes,
+                "nodes": scene.n_nodes,
                 "euler_1e-7_wall_s_per_sim_s": e,
-                "implicit_1e-5_wall_s_per_sim_s": i,
+                "implicit_5e-6_float32_wall_s_per_sim_s": i,
                 "speedup": e / i,
             }
         )

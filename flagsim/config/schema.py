@@ -146,7 +146,7 @@ class SolverConfig:
     # mobility's blocks of `block` nodes: steps ~100x Euler's limit; flagsim.dynamics.implicit)
     integrator: str = "implicit"
     block: int = 8  # implicit: nodes per block of the mobility kept implicit (4 | 8 | 16 ...)
-    refresh: int = 20  # implicit: steps between refreshes of its Jacobian and factorization
+    refresh: int = 50  # implicit: steps between refreshes of its Jacobian and factorization
     tolerance: float = 1.0e-4  # adaptive: local position error allowed per substep, um
     # precision of the regularized Stokes sums: float64 | float32 (about 2x faster kernel;
     # the state and the rod mechanics stay float64)

@@ -43,8 +43,8 @@ from scipy.sparse.linalg import splu
 from flagsim.dynamics.rhs import Model, State
 from flagsim.dynamics.steppers import BlowupError
 from flagsim.kernels.contact import close_pairs
-from flagsim.kernels.implicit import implicit_coo
-from flagsim.kernels.rod import rotate_frames
+from flagsim.kernels.implicit import implicit_csr
+from flagsim.kernels.rod import corotate, rotate_frames
 from flagsim.model.scene import Scene
 
 
@@ -110,7 +110,7 @@ class LinearlyImplicit:
     def __init__(
         self,
         block: int = 8,
-        refresh: int = 20,
+        refresh: int = 50,
         reach: float = 3.0,
         max_move: float = 0.25,
         max_turn: float = 0.25,
@@ -143,7 +143,7 @@ class LinearlyImplicit:
         cluster[members] = np.repeat(np.arange(cstart.size - 1), np.diff(cstart))
         J = model.load_jacobian(state)
         xstart, xcol, xblock = _contact_cross_blocks(model, state.X, cluster)
-        rows, cols, vals = implicit_coo(
+        indptr, indices, data = implicit_csr(
             state.X,
             members,
             cstart,
@@ -159,14 +159,15 @@ class LinearlyImplicit:
             sc.fluid.viscosity,
         )
         n = 6 * sc.n_nodes
-        A = sp.csc_matrix((vals, (rows, cols)), shape=(n, n))
+        # A's CSR arrays are A^T's CSC ones: factor A^T and solve with trans="T"
+        At = sp.csc_matrix((data, indices, indptr), shape=(n, n))
         self.factorizations += 1
         self._h_factored = h
         self._covered = np.zeros(sc.n_nodes, dtype=bool)
         self._covered[model.pairs.ravel()] = True
         self._D_factored = state.D.copy()
         try:
-            self._lu = splu(A, permc_spec="COLAMD")
+            self._lu = splu(At, permc_spec="COLAMD")
         except RuntimeError:  # exactly singular
             self._lu = None
 
@@ -186,14 +187,12 @@ class LinearlyImplicit:
         # factorization, and loads and mobility turn with their nodes, so
         # (I - h A_now)^-1 ~ R (I - h A_factored)^-1 R^T: the spinning rod's operator
         # follows it between refreshes.
-        R = np.einsum("kji,kjl->kil", state.D, self._D_factored)
-
         rhs = h * np.hstack([V, W])
         nodes, motor = model.motor_increments(t, t + h)
         rhs[nodes] = motor
-        local = np.einsum("kji,kaj->kai", R, rhs.reshape(-1, 2, 3))
-        x = self._lu.solve(local.ravel())
-        dq = np.einsum("kij,kaj->kai", R, x.reshape(-1, 2, 3)).reshape(-1, 6)
+        local = corotate(state.D, self._D_factored, rhs, True)
+        x = self._lu.solve(local.ravel(), trans="T")
+        dq = corotate(state.D, self._D_factored, x.reshape(-1, 6), False)
         return (dq if self._acceptable(dq, model) else None), U
 
     def _acceptable(self, dq: np.ndarray, model: Model) -> bool:

@@ -14,7 +14,7 @@ def make_stepper(
     tolerance: float,
     first_step: float,
     block: int = 8,
-    refresh: int = 20,
+    refresh: int = 50,
 ) -> Stepper:
     """The stepper named ``integrator``.
 

@@ -7,7 +7,7 @@ definite, so M_c is too, which is what keeps the step stable (a band or a distan
 M is indefinite).  J is the load Jacobian: block-tridiagonal along each rod
 (:func:`flagsim.kernels.rod.load_jacobian`) plus "extra" 6 x 6 blocks between nodes of
 different rods (contact pairs within one cluster).  Unknowns are ordered node by node as
-(dX: 3, dtheta: 3); the matrix comes out as COO triplets (duplicates to be summed).
+(dX: 3, dtheta: 3); the matrix comes out in CSR form.
 """
 
 from __future__ import annotations
@@ -21,21 +21,30 @@ _JIT = dict(cache=True, boundscheck=False, error_model="numpy")
 
 
 @nb.njit(**_JIT)
-def _row_neighbours(k, n, owner, xstart):  # pragma: no cover - compiled
-    """Number of column nodes row k of J reaches: its rod neighbours and its extras."""
-    count = xstart[k + 1] - xstart[k]
-    for c in range(3):
-        j = k + c - 1
-        if 0 <= j < n and owner[j] == owner[k]:
-            count += 1
-    return count
+def _column_nodes(members, lo, hi, n, owner, xstart, xcol, seen):  # pragma: no cover
+    """Sorted nodes that the rows of cluster members[lo:hi] reach through J."""
+    out = []
+    for a in range(lo, hi):
+        k = members[a]
+        for c in range(3):
+            j = k + c - 1
+            if 0 <= j < n and owner[j] == owner[k] and not seen[j]:
+                seen[j] = True
+                out.append(j)
+        for e in range(xstart[k], xstart[k + 1]):
+            if not seen[xcol[e]]:
+                seen[xcol[e]] = True
+                out.append(xcol[e])
+    cols = np.array(out, dtype=np.int64)
+    seen[cols] = False
+    return np.sort(cols)
 
 
 @nb.njit(**_JIT)
-def implicit_coo(
+def implicit_csr(
     X, members, cstart, owner, J, xstart, xcol, xblock, slip, held, h, eps, mu
 ):  # pragma: no cover - compiled
-    """COO (rows, cols, values) of A = I - h M_c J.
+    """A = I - h M_c J in CSR form (indptr, indices, data), columns sorted, no duplicates.
 
     Cluster q holds nodes members[cstart[q]:cstart[q + 1]].  J (N, 3, 6, 6): J[k, c] is
     d(g, m)_k / d(X, theta)_{k+c-1}; extras: for row node k, entries xstart[k]:xstart[k + 1]
@@ -43,21 +52,25 @@ def implicit_coo(
     nodes are the identity (their increment is prescribed).
     """
     n = X.shape[0]
-    count = 0
-    for q in range(cstart.size - 1):
-        reach = 0
+    nq = cstart.size - 1
+    seen = np.zeros(n, dtype=np.bool_)
+    width = np.zeros(n, dtype=np.int64)  # column nodes of each node's rows
+    for q in range(nq):
+        m = _column_nodes(members, cstart[q], cstart[q + 1], n, owner, xstart, xcol, seen).size
         for a in range(cstart[q], cstart[q + 1]):
-            reach += _row_neighbours(members[a], n, owner, xstart)
-        for a in range(cstart[q], cstart[q + 1]):
-            count += 6 if held[members[a]] else 6 + 36 * reach
-    rows = np.empty(count, dtype=np.int64)
-    cols = np.empty(count, dtype=np.int64)
-    vals = np.empty(count)
-    p = 0
+            width[members[a]] = 1 if held[members[a]] else m
+    indptr = np.zeros(6 * n + 1, dtype=np.int64)
+    for i in range(n):
+        for r in range(6):
+            indptr[6 * i + r + 1] = indptr[6 * i + r] + (1 if held[i] else 6 * width[i])
+    indices = np.empty(indptr[-1], dtype=np.int64)
+    data = np.zeros(indptr[-1])
     P = np.empty((6, 6))
-    tmp = np.empty((6, 6))
-    for q in range(cstart.size - 1):
+    for q in range(nq):
         lo, nc = cstart[q], cstart[q + 1] - cstart[q]
+        cols = _column_nodes(members, lo, lo + nc, n, owner, xstart, xcol, seen)
+        where = np.full(n, -1, dtype=np.int64)  # small scenes: cheap next to the products
+        where[cols] = np.arange(cols.size)
         M = np.empty((6 * nc, 6 * nc))
         for a in range(nc):
             ia = members[lo + a]
@@ -71,15 +84,14 @@ def implicit_coo(
                 M[6 * a + r, 6 * a + r] += slip[ia]
         for a in range(nc):
             i = members[lo + a]
-            for r in range(6):
-                rows[p] = cols[p] = 6 * i + r
-                vals[p] = 1.0
-                p += 1
             if held[i]:
+                for r in range(6):
+                    indices[indptr[6 * i + r]] = 6 * i + r
+                    data[indptr[6 * i + r]] = 1.0
                 continue
+            row = np.zeros((6, 6 * cols.size))  # -h (M J) for this node's six rows
             for b in range(nc):
                 k = members[lo + b]
-                Mab = M[6 * a : 6 * a + 6, 6 * b : 6 * b + 6]
                 for c in range(3 + xstart[k + 1] - xstart[k]):
                     if c < 3:
                         j = k + c - 1
@@ -87,19 +99,20 @@ def implicit_coo(
                             continue
                         blk = J[k, c]
                     else:
-                        e = xstart[k] + c - 3
-                        j = xcol[e]
-                        blk = xblock[e]
+                        j = xcol[xstart[k] + c - 3]
+                        blk = xblock[xstart[k] + c - 3]
+                    col0 = 6 * where[j]
                     for r in range(6):
-                        for s in range(6):
-                            acc = 0.0
-                            for t in range(6):
-                                acc += Mab[r, t] * blk[t, s]
-                            tmp[r, s] = acc
-                    for r in range(6):
-                        for s in range(6):
-                            rows[p] = 6 * i + r
-                            cols[p] = 6 * j + s
-                            vals[p] = -h * tmp[r, s]
-                            p += 1
-    return rows[:p], cols[:p], vals[:p]
+                        for t in range(6):
+                            mrt = -h * M[6 * a + r, 6 * b + t]
+                            for s in range(6):
+                                row[r, col0 + s] += mrt * blk[t, s]
+            for r in range(6):
+                row[r, 6 * where[i] + r] += 1.0
+                p = indptr[6 * i + r]
+                for cj in range(cols.size):
+                    for s in range(6):
+                        indices[p] = 6 * cols[cj] + s
+                        data[p] = row[r, 6 * cj + s]
+                        p += 1
+    return indptr, indices, data

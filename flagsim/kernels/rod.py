@@ -252,3 +252,27 @@ def load_jacobian(X, D, seg, ds, a, b, omega0, hx, ht):  # pragma: no cover - co
                         J[r, c, i, dof] = (gp[r, i] - gm[r, i]) / (2.0 * h)
                         J[r, c, 3 + i, dof] = (mp[r, i] - mm[r, i]) / (2.0 * h)
     return J
+
+
+@nb.njit(**_JIT)
+def corotate(D, D_ref, v, back):  # pragma: no cover - compiled
+    """Turn each node's pair of vectors v (N, 6) by R_k = D_k^T D_ref_k, or by R_k^T if back.
+
+    R_k is the rotation that took the node's triad from D_ref to D (rows are directors)."""
+    out = np.empty_like(v)
+    R = np.empty((3, 3))
+    for k in range(D.shape[0]):
+        for i in range(3):
+            for l in range(3):
+                acc = 0.0
+                for j in range(3):
+                    acc += D[k, j, i] * D_ref[k, j, l]
+                R[i, l] = acc
+        for half in range(2):
+            o = 3 * half
+            for i in range(3):
+                acc = 0.0
+                for j in range(3):
+                    acc += (R[j, i] if back else R[i, j]) * v[k, o + j]
+                out[k, o + i] = acc
+    return out

@@ -5,13 +5,24 @@ from __future__ import annotations
 import numpy as np
 
 from flagsim.dynamics.steppers import BlowupError
+from flagsim.kernels.rod import energies
 from flagsim.model.scene import hook_segments
 
 __all__ = ["BlowupError", "BlowupGuard"]
 
 
+# A rod at rest or turning holds almost all of its elastic energy in bend and twist (a
+# spinning-up 9 um flagellum: shear + stretch ~1e-4 of it); an unstable step that saturates
+# instead of diverging ("bounded garbage": strains ~0.3, fluxes of thousands of um^3/s) puts
+# ~97 % of it into shear and stretch.
+MAX_SHEAR_STRETCH_SHARE = 0.5
+ENERGY_FLOOR = 1e-12  # g um^2/s^2: below it the shares are round-off
+
+
 class BlowupGuard:
-    """Every ``every`` steps check the state is finite and shear/stretch stay below ``max_strain``.
+    """Every ``every`` steps check the state is finite, shear/stretch stay below
+    ``max_strain``, and shear + stretch hold less than MAX_SHEAR_STRETCH_SHARE of the elastic
+    energy.
 
     Uses the strains the last right-hand side left in the model, so it costs almost nothing.
     """
@@ -25,9 +36,20 @@ class BlowupGuard:
         bad_x = ~np.isfinite(sim.state.X).all(axis=1)
         strain = np.abs(model.sigma).max(axis=1)
         bad_s = ~(strain <= self.max_strain)
-        if not (bad_x.any() or bad_s.any()):
-            return
         sc = model.scene
+        if not (bad_x.any() or bad_s.any()):
+            e = energies(model.omega, model.sigma, sc.a, sc.b, model.omega0, sc.ds).sum(axis=0)
+            share = (e[2] + e[3]) / max(e.sum(), ENERGY_FLOOR)
+            if share > MAX_SHEAR_STRETCH_SHARE:
+                sim.stop_reason = "blew up"
+                raise BlowupError(
+                    f"simulation went unstable at t = {sim.t:.6g} s (step {sim.step}): shear and "
+                    f"stretch hold {share:.0%} of the elastic energy (a physical rod: under 1 %), "
+                    "the signature of a step past the stability limit that saturates instead of "
+                    f"diverging.  Reduce solver.dt (now {sim.dt:.3g} s) below the limit, or use "
+                    "solver.integrator=implicit.  Frames up to here are kept."
+                )
+            return
         if bad_x.any():
             node = int(np.flatnonzero(bad_x)[0])
             what = "a non-finite position"
