@@ -3,7 +3,8 @@
     python experiments/timings.py            # Markdown table for experiments/README.md
 
 For every experiment and resolution preset: compose its config as ``flagsim`` would, build
-the scene of each sweep point, time a few hundred Euler steps (1 Numba thread per job
+the scene of each sweep point, time a few hundred steps of its integrator (the implicit
+stepper's factorizations amortized as in a run; 1 Numba thread per job
 when the experiment is a sweep run 2 at a time, as joblib does here; all cores otherwise),
 and multiply by the number of steps.  Output writing adds a few per cent.  Two jobs sharing
 this machine each run about 1.5x slower than one alone (measured on the Fig. 10 sweep:
@@ -23,8 +24,8 @@ from omegaconf import OmegaConf
 
 from flagsim.config.build import build_scene_from, to_config
 from flagsim.config.schema import register
+from flagsim.dynamics.integrators import make_stepper
 from flagsim.dynamics.rhs import Model
-from flagsim.dynamics.steppers import euler
 
 CONF = Path(__file__).resolve().parents[1] / "conf"
 SHARING = 1.5  # slowdown of each job when the sweep runs two at a time
@@ -40,13 +41,15 @@ def sweep_points(cfg) -> list[list[str]]:
 def step_cost(overrides: list[str], steps: int = 200) -> tuple[float, int]:
     cfg = compose("config", overrides=overrides)
     c = to_config(OmegaConf.to_container(cfg, resolve=True))
-    model = Model(build_scene_from(c))
+    sv = c.solver
+    model = Model(build_scene_from(c), sv.precision)
+    step = make_stepper(sv.integrator, model.scene.eps, sv.tolerance, sv.dt, sv.block, sv.refresh)
     state = model.initial_state()
     for i in range(5):
-        state = euler(model, state, i * c.solver.dt, c.solver.dt)
+        state = step(model, state, i * sv.dt, sv.dt)
     t0 = time.perf_counter()
-    for i in range(steps):
-        state = euler(model, state, i * c.solver.dt, c.solver.dt)
+    for i in range(5, 5 + steps):
+        state = step(model, state, i * sv.dt, sv.dt)
     return (time.perf_counter() - t0) / steps, round(c.t_end / c.solver.dt)
 
 

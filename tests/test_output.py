@@ -132,3 +132,34 @@ def test_result_file_is_self_describing(tmp_path):
     flagsim.simulate({**cfg, "output": {"every": 1e-4, "overwrite": True}}, output=out)
     with xr.open_dataset(out, engine="h5netcdf") as ds:
         assert "D" not in ds  # triads are optional
+
+
+def test_resuming_a_result_without_a_newer_variable_adds_it(tmp_path, monkeypatch):
+    """A result written before flagsim recorded `contact_force` still resumes: the variable
+    is added, NaN over the frames written before."""
+    from flagsim.simulation.diagnostics import FrameSpec
+
+    out = tmp_path / "r.h5"
+    cfg = {
+        "t_end": 1e-3,
+        "discretization": {"ds": 0.1},
+        "solver": {"integrator": "euler", "dt": 1e-6},
+        "flagellum": {"filament": {"length": 2.94}},
+        "scene": {"layout": "parallel"},
+        "output": {"every": 2e-4, "flush_every": 2},
+    }
+    variables, frame = FrameSpec.variables, FrameSpec.frame
+    with monkeypatch.context() as older:  # a flagsim that did not record it
+        older.setattr(FrameSpec, "variables", lambda s: _without(variables(s)))
+        older.setattr(FrameSpec, "frame", lambda s, sim: _without(frame(s, sim)))
+        flagsim.simulate(cfg, output=out)
+    with xr.open_dataset(out, engine="h5netcdf") as ds:
+        assert "contact_force" not in ds
+    ds = flagsim.simulate({**cfg, "t_end": 2e-3, "resume": True}, output=out)
+    assert ds.sizes["time"] == 11 and ds.attrs["complete"] == 1
+    force = ds.contact_force.values
+    assert np.isnan(force[:5]).all() and np.isfinite(force[6:]).all()
+
+
+def _without(d: dict) -> dict:
+    return {k: v for k, v in d.items() if k != "contact_force"}

@@ -107,6 +107,10 @@ class NetCDFWriter:
                 self._n = int(np.searchsorted(time, resume_from - 1e-12))
                 f.resize_dimension("time", self._n)
                 f.attrs.update(_netcdf_attrs(attrs))
+                # variables a newer flagsim records: NaN (or -1) over the frames before
+                for name, (dims, dtype, vattrs) in spec.variables().items():
+                    if name not in f.variables:
+                        _create_variable(f, name, dims, dtype, vattrs, spec.sizes())
 
     def _create(self, f, attrs: dict) -> None:
         spec = self.spec
@@ -119,11 +123,7 @@ class NetCDFWriter:
         t = f.create_variable("time", ("time",), "f8", chunks=(256,))
         t.attrs.update(TIME_ATTRS)
         for name, (dims, dtype, vattrs) in spec.variables().items():
-            shape = tuple(spec.sizes()[d] for d in dims)
-            fill = np.nan if dtype == "f8" else -1
-            chunks = (max(1, 8192 // max(1, int(np.prod(shape)))), *shape)  # 64 kB
-            var = f.create_variable(name, ("time", *dims), dtype, chunks=chunks, fillvalue=fill)
-            var.attrs.update(vattrs)
+            _create_variable(f, name, dims, dtype, vattrs, spec.sizes())
         f.attrs.update(_netcdf_attrs({**spec.attrs(), **attrs}))
 
     def __call__(self, sim) -> None:
@@ -150,6 +150,15 @@ class NetCDFWriter:
 
     def finish(self, sim) -> None:
         self.flush(sim, run_status(sim))
+
+
+def _create_variable(f, name: str, dims: tuple, dtype: str, vattrs: dict, sizes: dict) -> None:
+    """A per-frame variable along the unlimited time dimension, in 64 kB chunks."""
+    shape = tuple(sizes[d] for d in dims)
+    fill = np.nan if dtype == "f8" else -1
+    chunks = (max(1, 8192 // max(1, int(np.prod(shape)))), *shape)
+    var = f.create_variable(name, ("time", *dims), dtype, chunks=chunks, fillvalue=fill)
+    var.attrs.update(vattrs)
 
 
 def save_checkpoint(path: Path, sim, t_frame: float) -> None:
