@@ -1,0 +1,85 @@
+"""Bad input gets a clear error at start-up, naming what to change.
+
+Each case is composed as the `flagsim` command composes it (conf/config.yaml and the
+overrides) and run for t_end = 0.  `python -m tests.test_bad_inputs` prints the table in
+docs/stability.md ("Bad input").
+"""
+
+import re
+from pathlib import Path
+
+import pytest
+from hydra import compose, initialize_config_dir
+from hydra.errors import HydraException
+from omegaconf import OmegaConf
+from omegaconf.errors import OmegaConfBaseException
+
+import flagsim
+from flagsim.config.build import ConfigError
+from flagsim.config.schema import register
+
+CONF = str(Path(__file__).resolve().parents[1] / "conf")
+
+# (what a user tried, overrides, a regex the error must match)
+BAD = [
+    ("a misspelt key", ["solver.dtt=1e-6"], r"dtt"),
+    ("a number that is not one", ["solver.dt=fast"], r"solver\.dt"),
+    ("a negative length", ["flagellum.filament.length=-1"], r"filament\.length must be"),
+    ("a hook longer than the filament", ["flagellum.hook.length=10"], r"shorter than"),
+    ("an unknown form", ["flagellum.filament.form=curly2"], r"unknown form 'curly2'"),
+    ("an unknown integrator", ["solver.integrator=rk4"], r"solver\.integrator: unknown"),
+    ("an unknown layout", ["scene.layout=hex"], r"unknown layout 'hex'"),
+    ("Euler past its limit", ["solver=euler", "solver.dt=1e-6"], r"limit .* forward Euler"),
+    ("an implicit step past its limit", ["solver.dt=1e-3"], r"limit .* implicit stepper"),
+    ("a blob as small as the spacing", ["solver=euler", "discretization.eps_over_ds=1"], r"eps"),
+    ("implicit blocks of one node", ["solver.block=1"], r"solver\.block must be"),
+    ("flagella overlapping at the start", ["scene=ring", "scene.radius=0.01"], r"overlap"),
+    ("two flagella 0.05 um apart", ["scene=parallel", "scene.separation=0.05"], r"overlap"),
+    (
+        "a form with a typo and bad values",
+        ["+polymorph.forms.x={radus:0.2,handedness:2}", "flagellum.filament.form=x"],
+        r"unknown key 'radus'",
+    ),
+    (
+        "a polymorph schedule on a straight rest form",
+        [
+            "+polymorph.forms.s={radius:0,handedness:-1}",
+            "flagellum.filament.form=s",
+            "polymorph=cycle",
+        ],
+        r"straight",
+    ),
+    (
+        "a cycling flagellum that is not there",
+        ["scene=ring", "scene.n=2", "polymorph=cycle", "polymorph.flagella=[5]"],
+        r"index 5 is not one of the 2",
+    ),
+]
+
+
+def error_of(overrides: list[str]) -> str:
+    """The message a run with these overrides stops with ('' if it runs)."""
+    register()
+    try:
+        with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+            cfg = compose("config", overrides=[*overrides, "t_end=0"])
+        flagsim.simulate(OmegaConf.to_container(cfg, resolve=True))
+    except (ConfigError, HydraException, OmegaConfBaseException) as e:
+        cause = f"\n{e.__cause__}" if e.__cause__ is not None else ""  # Hydra's reason
+        return f"{e}{cause}"
+    return ""
+
+
+@pytest.mark.parametrize("what, overrides, expected", BAD, ids=[b[0] for b in BAD])
+def test_bad_input_is_refused_with_a_clear_message(what, overrides, expected):
+    message = error_of(overrides)
+    assert message, f"{what}: ran without an error"
+    assert re.search(expected, message, re.S), message
+
+
+if __name__ == "__main__":
+    print("| input | overrides | error (first lines) |\n|---|---|---|")
+    for what, overrides, _ in BAD:
+        lines = [x.strip(" -") for x in error_of(overrides).splitlines() if x.strip()]
+        said = " / ".join(lines[:3]).replace("|", "/")
+        print(f"| {what} | `{' '.join(overrides)}` | {said[:200]}{'…' * (len(said) > 200)} |")
