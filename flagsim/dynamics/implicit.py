@@ -27,9 +27,11 @@ stays exactly at rest.
 
 A substep whose factorization is singular, whose solution is not finite, or which moves a
 point by more than ``max_move`` x eps or turns a triad by more than ``max_turn`` rad (far
-past any physical motion in one step; the signature of an unstable step) is rejected: the
-state is kept, the substep halves (down to dt / 2^``max_halvings``, then
-:class:`BlowupError`) and doubles again at each scheduled refresh.
+past any physical motion in one step, and past the at most D_m < eps by which a contact
+pushes two points apart; the signature of a diverging step) is rejected: the state is
+kept, the substep halves (down to dt / 2^``max_halvings``, then :class:`BlowupError`) and
+doubles again at each following step, up to dt.  Steps that saturate instead of diverging
+are the blow-up guard's to catch (flagsim.simulation.guard).
 """
 
 from __future__ import annotations
@@ -112,8 +114,8 @@ class LinearlyImplicit:
         block: int = 8,
         refresh: int = 50,
         reach: float = 3.0,
-        max_move: float = 0.25,
-        max_turn: float = 0.25,
+        max_move: float = 2.0,
+        max_turn: float = 1.0,
         max_halvings: int = 10,
     ):
         self.block = block
@@ -209,10 +211,7 @@ class LinearlyImplicit:
         # Refreshes fall on whole multiples of `refresh` steps, so a run resumed from a
         # checkpoint (a multiple of the output cadence) repeats the uninterrupted one.
         scheduled = round(t / dt) % self.refresh == 0
-        if self.h > dt:
-            self.h = dt
-        elif scheduled and self.h < dt:  # grow back after a quiet spell
-            self.h = min(dt, 2 * self.h)
+        self.h = min(dt, 2 * self.h)  # after a rejection, try a longer substep at each step
         while t < t_end - 1e-9 * dt:
             h = min(self.h, t_end - t)
             dq, U = self._solve(model, state, t, h, scheduled)

@@ -102,6 +102,15 @@ def close_pairs(X, owner, dm):  # pragma: no cover - compiled
 
 
 @nb.njit(**_JIT)
+def _separation(X, i, j):  # pragma: no cover - compiled
+    """X_i - X_j and its length."""
+    dx = X[i, 0] - X[j, 0]
+    dy = X[i, 1] - X[j, 1]
+    dz = X[i, 2] - X[j, 2]
+    return dx, dy, dz, math.sqrt(dx * dx + dy * dy + dz * dz)
+
+
+@nb.njit(**_JIT)
 def add_repulsion(X, pairs, ds_node, dm, cs, g):  # pragma: no cover - compiled
     """Add each close pair's repulsion (density x ds) to g (N, 3) [g um/s^2].
 
@@ -109,10 +118,7 @@ def add_repulsion(X, pairs, ds_node, dm, cs, g):  # pragma: no cover - compiled
     """
     for p in range(pairs.shape[0]):
         i, j = pairs[p, 0], pairs[p, 1]
-        dx = X[i, 0] - X[j, 0]
-        dy = X[i, 1] - X[j, 1]
-        dz = X[i, 2] - X[j, 2]
-        d = math.sqrt(dx * dx + dy * dy + dz * dz)
+        dx, dy, dz, d = _separation(X, i, j)
         f = cs * (1.0 - d / dm) * 0.5 * (ds_node[i] + ds_node[j]) / d
         g[i, 0] += f * dx
         g[i, 1] += f * dy
@@ -129,17 +135,15 @@ def add_repulsion_stiffness(X, pairs, ds_node, dm, cs, J):  # pragma: no cover -
     J (N, 3, 6, 6) is a load Jacobian laid out as :func:`flagsim.kernels.rod.load_jacobian`
     (J[k, 1, :3, :3] = dg_k / dX_k).  Only the part along the line of centres, which is
     negative definite (it resists approach), and only the self blocks: the transverse part
-    (the force turning with the pair) is positive and stays explicit, and the cross blocks
-    (dg_i / dX_j) would couple different flagella's rows.  Why that is stable: for the
-    pair's relative motion the self blocks give a rate above the true one, as the two
-    points' mobilities nearly cancel (docs/stability.md).
+    (the force turning with the pair) is positive and stays explicit.  The cross blocks
+    (dg_i / dX_j) are the implicit stepper's to add where both points share a cluster
+    (flagsim.dynamics.implicit); where they do not, the self blocks alone are stable, as
+    for the pair's relative motion they give a rate above the true one (the two points'
+    mobilities nearly cancel in it; docs/stability.md).
     """
     for p in range(pairs.shape[0]):
         i, j = pairs[p, 0], pairs[p, 1]
-        dx = X[i, 0] - X[j, 0]
-        dy = X[i, 1] - X[j, 1]
-        dz = X[i, 2] - X[j, 2]
-        d = math.sqrt(dx * dx + dy * dy + dz * dz)
+        dx, dy, dz, d = _separation(X, i, j)
         e = (dx / d, dy / d, dz / d)
         k = cs * 0.5 * (ds_node[i] + ds_node[j]) / dm
         for r in range(3):
