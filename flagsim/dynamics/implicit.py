@@ -102,7 +102,7 @@ def _root(parent: np.ndarray, i: int) -> int:
 
 
 class LinearlyImplicit:
-    """The linearly implicit block-Jacobi stepper (module docstring).
+    """The linearly implicit cluster-Jacobi stepper (module docstring).
 
     ``h`` (s) is the substep in force (inf: the loop's dt); it is saved in checkpoints.
     Counters since this process started: ``accepted`` and ``rejected`` substeps and
@@ -208,8 +208,8 @@ class LinearlyImplicit:
         if self._scene is not model.scene:
             self._prepare(model)
         t_end = t + dt
-        # Refreshes fall on whole multiples of `refresh` steps, so a run resumed from a
-        # checkpoint (a multiple of the output cadence) repeats the uninterrupted one.
+        # Refreshes fall on whole multiples of `refresh` steps (and on events), so a run
+        # resumed from a checkpoint on such a multiple factors where the uninterrupted run did.
         scheduled = round(t / dt) % self.refresh == 0
         self.h = min(dt, 2 * self.h)  # after a rejection, try a longer substep at each step
         while t < t_end - 1e-9 * dt:
