@@ -44,9 +44,9 @@ def run(out: Path, case: str, name: str) -> Path:
     job = out / case / name
     args = [*CASES[case], *RUNS[name], "output.every=1e-3", "output.progress=false"]
     start = time.perf_counter()
+    # a run that stops early keeps its frames: the table says where it stopped
     subprocess.run(
-        [sys.executable, "-m", "flagsim.cli.main", *args, f"hydra.run.dir={job}", "resume=true"],
-        check=True,
+        [sys.executable, "-m", "flagsim.cli.main", *args, f"hydra.run.dir={job}", "resume=true"]
     )
     wall = job / "wall_s.json"
     if not wall.exists():  # the first run's wall time; a resumed or reused run keeps it
@@ -90,8 +90,15 @@ def main(argv: list[str] | None = None) -> None:
                     f"| {case} | {name} | {ds.attrs['dt_s']:.3g} | {wall:.0f} | "
                     f"{row['max_tip_error_um']:.2g} | {row['flux_last_half_um3_s']:.2f} | "
                     f"{row['flux_error']:+.2%} | {ds.attrs.get('substeps_rejected', '')} | "
-                    f"{ds.attrs.get('factorizations', '')} |"
+                    f"{ds.attrs.get('factorizations', '')} | {_stop(ds)} |"
                 )
+
+
+def _stop(ds: xr.Dataset) -> str:
+    """'' for a complete run, else where and why it stopped."""
+    if ds.attrs.get("complete", 1):
+        return ""
+    return f"{ds.attrs.get('stop_reason', '')} at {float(ds.time[-1]):.3g} s"
 
 
 if __name__ == "__main__":

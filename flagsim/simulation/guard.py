@@ -46,8 +46,8 @@ class BlowupGuard:
                     f"simulation went unstable at t = {sim.t:.6g} s (step {sim.step}): shear and "
                     f"stretch hold {share:.0%} of the elastic energy (a physical rod: under 1 %), "
                     "the signature of a step past the stability limit that saturates instead of "
-                    f"diverging.  Reduce solver.dt (now {sim.dt:.3g} s) below the limit, or use "
-                    "solver.integrator=implicit.  Frames up to here are kept."
+                    f"diverging.  Reduce solver.dt (now {sim.dt:.3g} s), for example halve it.  "
+                    "Frames up to here are kept."
                 )
             return
         if bad_x.any():
