@@ -12,6 +12,7 @@ import xarray as xr
 
 import flagsim
 from flagsim.config.build import ConfigError
+from flagsim.simulation.diagnostics import FrameSpec
 
 RUN = [
     "discretization.ds=0.1",
@@ -100,13 +101,19 @@ def test_a_kill_inside_a_batch_write_leaves_the_previous_batch_intact(tmp_path):
         assert np.isfinite(ds.X.values).all()
 
 
+# 1 ms of a 3 um flagellum on a coarse grid
+TINY = {
+    "t_end": 1e-3,
+    "discretization": {"ds": 0.1},
+    "solver": {"integrator": "euler", "dt": 1e-6},
+    "flagellum": {"filament": {"length": 2.94}},
+}
+
+
 def test_result_file_is_self_describing(tmp_path):
     out = tmp_path / "r.h5"
     cfg = {
-        "t_end": 1e-3,
-        "discretization": {"ds": 0.1},
-        "solver": {"integrator": "euler", "dt": 1e-6},
-        "flagellum": {"filament": {"length": 2.94}},
+        **TINY,
         "polymorph": {"start": 0.0},
         "tracers": {"count": 3},
         "output": {"every": 1e-4, "triads": True},
@@ -137,14 +144,9 @@ def test_result_file_is_self_describing(tmp_path):
 def test_resuming_a_result_without_a_newer_variable_adds_it(tmp_path, monkeypatch):
     """A result written before flagsim recorded `contact_force` still resumes: the variable
     is added, NaN over the frames written before."""
-    from flagsim.simulation.diagnostics import FrameSpec
-
     out = tmp_path / "r.h5"
     cfg = {
-        "t_end": 1e-3,
-        "discretization": {"ds": 0.1},
-        "solver": {"integrator": "euler", "dt": 1e-6},
-        "flagellum": {"filament": {"length": 2.94}},
+        **TINY,
         "scene": {"layout": "parallel"},
         "output": {"every": 2e-4, "flush_every": 2},
     }

@@ -149,7 +149,8 @@ class SolverConfig:
     refresh: int = 50  # implicit: steps between refreshes of its Jacobian and factorization
     tolerance: float = 1.0e-4  # adaptive: local position error allowed per substep, um
     # precision of the regularized Stokes sums: float64 | float32 (about 2x faster kernel;
-    # the state and the rod mechanics stay float64)
+    # the state and the rod mechanics stay float64).  resolution=paper and quick (the
+    # flagsim command) choose float32; solver=euler and flagsim.simulate's default float64
     precision: str = "float64"
     max_strain: float = 1.0  # stop the run if a shear/stretch strain passes this (blow-up guard)
     # dt above the estimated stability limit is refused; true runs it anyway, with a warning
