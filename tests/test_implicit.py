@@ -1,13 +1,15 @@
 """The large-step integrator: its pieces against independent computations, its order, and
 steps where forward Euler blows up."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 import flagsim
 from flagsim.config.build import ConfigError, build_scene_from, to_config
 from flagsim.dynamics.implicit import LinearlyImplicit, node_blocks
-from flagsim.dynamics.rhs import Model
+from flagsim.dynamics.rhs import Model, State
 from flagsim.dynamics.stability import euler_limit
 from flagsim.dynamics.steppers import STEPPERS, BlowupError
 from flagsim.hydro import rs_velocities
@@ -141,7 +143,8 @@ def test_bounded_and_accurate_at_thirty_times_the_step_where_euler_blows_up():
     with np.errstate(all="ignore"):
         euler = run_to(STEPPERS["euler"], model, t_end, dt)
     assert not (np.isfinite(euler.X).all() and np.abs(model.sigma).max() < 1)
-    stepper = LinearlyImplicit()
+    # 8 nodes of this coarse rod are 2.3 blobs; the default 16 would hold half the rod
+    stepper = LinearlyImplicit(block=8)
     state = run_to(stepper, model, t_end, dt)
     assert stepper.rejected == 0 and np.abs(model.sigma).max() < 0.05
     fine = run_to(STEPPERS["euler"], model, t_end, dt / 40)
@@ -183,3 +186,62 @@ def test_two_flagella_through_contact_track_euler_and_record_the_contact_force()
     implicit, euler = runs["implicit"], runs["euler"]
     assert implicit.attrs["substeps_rejected"] == 0
     assert np.abs(implicit.X.values - euler.X.values).max() < 0.03  # um (measured: 0.012)
+
+
+def test_four_flagella_in_a_bundle_at_the_papers_physics_step_through_contact():
+    """Fig. 8's ring at t = 0.1566 s (a state of the implicit run, blocks of 16, where the
+    four flagella press together near s = 2.9 um): 100 steps of 5 us through the contacts.
+
+    Two faults stopped this run (docs/stability.md, "Contact"): a reused operator turned
+    with each node's triad where it links two flagella (4 contacts became 60, halvings
+    without end, 30 rejected substeps here), and blocks of 8 nodes, too short for four rods
+    within a blob of each other (the step map's largest eigenvalue -1.4 there)."""
+    data = np.load(Path(__file__).parent / "data" / "fig8_bundle.npz")
+    cfg = to_config(
+        {
+            "scene": {"layout": "ring", "n": 4},
+            "discretization": {"ds": 0.03, "eps_over_ds": 3.5},
+            "solver": {"precision": "float32"},
+        }
+    )
+    model = Model(build_scene_from(cfg), "float32")
+    state = State(data["X"].copy(), data["D"].copy(), np.zeros((0, 3)))
+    np.testing.assert_allclose(
+        state.X[model.scene.motor_node], model.scene.X0[model.scene.motor_node]
+    )
+    stepper = LinearlyImplicit(block=cfg.solver.block)
+    t, dt, touched = float(data["t"]), 5e-6, 0
+    for _ in range(100):
+        state = stepper(model, state, t, dt)
+        t += dt
+        touched = max(touched, model.contact_pairs)
+    model.loads(state.X, state.D, t)
+    assert touched > 0  # the flagella did touch
+    assert stepper.rejected == 0
+    assert np.abs(model.sigma).max() < 0.15  # shear/stretch strain (0.08 at the start)
+
+
+def test_the_step_map_tells_a_stable_block_from_an_unstable_one(tmp_path):
+    """`flagsim-bench step-map` at a run's checkpoint: at 30 x Euler's limit blocks of 2
+    nodes (predicted gain 2.6) amplify a perturbation, blocks of 16 (the default) do not,
+    and Euler at 1e-7 s, far below its limit here, does not either."""
+    import subprocess
+    import sys
+
+    from flagsim.cli.bench import bench_step_map
+
+    args = ["discretization.ds=0.1", "flagellum.filament.length=2.94", "t_end=1e-3"]
+    subprocess.run(
+        [sys.executable, "-m", "flagsim.cli.main", *args, f"hydra.run.dir={tmp_path}"],
+        check=True,
+        capture_output=True,
+        timeout=300,
+    )
+    dt = 30 * euler_limit(_model().scene)[0]
+    rows = {
+        r["stepper"]: r["largest_abs_eigenvalue"]
+        for r in bench_step_map(str(tmp_path), None, dt, [2, 16])
+    }
+    assert rows["implicit, block 2"] > 1.5
+    assert rows["implicit, block 16"] < 1.01
+    assert rows["euler"] < 1.01

@@ -9,6 +9,7 @@
     flagsim-bench stability --implicit  # the implicit stepper's largest stable steps
     flagsim-bench speedup           # wall time per simulated second, implicit against Euler
     flagsim-bench integrators       # error against cost of Euler and Heun
+    flagsim-bench step-map RUN      # does a step amplify perturbations at RUN's state?
 
 Prints a Markdown table of medians over repeats; docs/performance.md quotes it.
 """
@@ -254,24 +255,34 @@ def _split_row(name: str, cfg: dict, repeats: int) -> dict:
     return row
 
 
-def bench_speedup(repeats: int = 3, steps: int = 200) -> list[dict]:
+def bench_speedup(
+    repeats: int = 3, steps: int = 200, bundle: str = "tests/data/fig8_bundle.npz"
+) -> list[dict]:
     """Wall time per simulated second at the paper's physics: the paper's forward Euler
     (1e-7 s, float64 sums) against `resolution=paper`'s default, the implicit stepper at
-    5e-6 s with float32 sums (blocks of 8, refresh every 50 steps, so its factorizations are
-    amortized as in a run), for 1 and 4 flagella, timed alternately from the same spun-up
-    state; medians over ``repeats``."""
+    5e-6 s with float32 sums (blocks of 16, refresh every 50 steps, so its factorizations
+    are amortized as in a run), for 1 and 4 flagella timed alternately from the same spun-up
+    state, and for the four in a bundle, in contact (the state ``bundle``, Fig. 8's ring at
+    t = 0.1566 s, if that file is there); medians over ``repeats``."""
     from flagsim.config.build import build_scene_from, to_config
     from flagsim.dynamics.implicit import LinearlyImplicit
     from flagsim.dynamics.rhs import Model
     from flagsim.dynamics.steppers import euler
 
+    ring = {"scene": {"layout": "ring"}}
+    scenes = [("1 flagellum", {}, None), ("4 flagella, ring", ring, None)]
+    if os.path.exists(bundle):
+        scenes.append(("4 flagella, bundle (in contact)", ring, bundle))
     rows = []
-    for name, cfg in (("1 flagellum", {}), ("4 flagella, ring", {"scene": {"layout": "ring"}})):
+    for name, cfg, start in scenes:
         scene = build_scene_from(to_config(cfg))
         models = {p: Model(scene, p) for p in ("float64", "float32")}
-        state = run_steps(
-            LinearlyImplicit(), models["float64"], Model(scene).initial_state(), 0.0, 1e-5, 100
-        )
+        if start is None:
+            t_start, state = 1e-3, Model(scene).initial_state()
+            state = run_steps(LinearlyImplicit(), models["float64"], state, 0.0, 1e-5, 100)
+        else:
+            data = np.load(start)
+            t_start, state = float(data["t"]), State(data["X"], data["D"], np.zeros((0, 3)))
         times: dict[str, list[float]] = {"euler": [], "implicit": []}
         for _ in range(repeats):
             for key, stepper, dt, p in (
@@ -279,7 +290,7 @@ def bench_speedup(repeats: int = 3, steps: int = 200) -> list[dict]:
                 ("implicit", LinearlyImplicit(), 5e-6, "float32"),
             ):
                 t0 = time.perf_counter()
-                run_steps(stepper, models[p], state, 1e-3, dt, steps)
+                run_steps(stepper, models[p], state, t_start, dt, steps)
                 times[key].append((time.perf_counter() - t0) / steps / dt)
         e, i = statistics.median(times["euler"]), statistics.median(times["implicit"])
         rows.append(
@@ -289,6 +300,94 @@ def bench_speedup(repeats: int = 3, steps: int = 200) -> list[dict]:
                 "euler_1e-7_wall_s_per_sim_s": e,
                 "implicit_5e-6_float32_wall_s_per_sim_s": i,
                 "speedup": e / i,
+            }
+        )
+    return rows
+
+
+def bench_step_map(
+    run: str, state_path: str | None, dt: float, blocks: list[int], k: int = 4
+) -> list[dict]:
+    """The largest eigenvalues of the linearized step map of the run's scene at a state.
+
+    ``run`` is a job directory (its .hydra/config.yaml); the state is its checkpoint or
+    ``state_path`` (an .npz with X, D, t).  The step map is the stepper's own, differentiated
+    by central differences of 1e-6 (um, rad) and handed to ARPACK; for the implicit stepper
+    its factorization is made at the state and held, as between refreshes.  |eigenvalue|
+    > 1 means the step amplifies a perturbation there: forward Euler at 1e-7 s, and the
+    implicit stepper per block size, at ``dt``.
+    """
+    import scipy.sparse.linalg as sla
+    from omegaconf import OmegaConf
+
+    from flagsim.config.build import build_scene_from, to_config
+    from flagsim.dynamics.implicit import LinearlyImplicit, _moved
+    from flagsim.dynamics.rhs import Model
+    from flagsim.dynamics.steppers import euler
+    from flagsim.run import checkpoint_path
+
+    cfg = OmegaConf.to_container(OmegaConf.load(f"{run}/.hydra/config.yaml"), resolve=True)
+    cfg.pop("hydra", None)
+    config = to_config(cfg)
+    model = Model(build_scene_from(config), "float64")  # float32 sums would be FD noise
+    data = np.load(state_path or checkpoint_path(f"{run}/result.h5"))
+    t = float(data["t"]) if "t" in data.files else int(data["step"]) * config.solver.dt
+    X, D = data["X"], data["D"]
+    n = X.shape[0]
+    free = np.ones(n, dtype=bool)
+    free[model.motor_increments(0.0, 0.0)[0]] = False
+
+    def shifted(v, a):
+        v = v.reshape(n, 6)
+        turned = np.empty_like(D)
+        rotate_frames(D, a * v[:, 3:], 1.0, turned)
+        return State(X + a * v[:, :3], turned, np.zeros((0, 3)))
+
+    def spectrum(step) -> np.ndarray:
+        def apply(v):
+            a, b = step(shifted(v, 1e-6)), step(shifted(v, -1e-6))
+            turn = np.einsum("kij,kil->kjl", a.D, b.D)
+            axial = turn[:, [2, 0, 1], [1, 2, 0]] - turn[:, [1, 2, 0], [2, 0, 1]]
+            out = np.hstack([a.X - b.X, axial / 2]) / 2e-6
+            out[~free] = 0.0
+            return out.ravel()
+
+        op = sla.LinearOperator((6 * n, 6 * n), matvec=apply, dtype=float)
+        ev = sla.eigs(op, k=k, which="LM", tol=1e-3, maxiter=300, return_eigenvectors=False)
+        return ev[np.argsort(-np.abs(ev))]
+
+    def implicit(block):
+        stepper = LinearlyImplicit(block=block)
+        stepper._prepare(model)
+        y0 = State(X, D, np.zeros((0, 3)))
+        model.rates(y0, t)
+        stepper._factor(model, y0, dt)
+
+        def step(y):
+            V, W, U = model.rates(y, t)
+            rhs = dt * np.hstack([V, W])
+            nodes, motor = model.motor_increments(t, t + dt)
+            rhs[nodes] = motor
+            dq = stepper._lu.solve(rhs.ravel(), trans="T").reshape(-1, 6)
+            return _moved(model, y, dq, dt, U, t + dt)
+
+        return step
+
+    model.loads(X, D, t)
+    pairs = model.contact_pairs
+    cases = [("euler", 1e-7, lambda y: euler(model, y, t, 1e-7))]
+    cases += [(f"implicit, block {b}", dt, implicit(b)) for b in blocks]
+    rows = []
+    for name, h, step in cases:
+        ev = spectrum(step)
+        rows.append(
+            {
+                "t_s": t,
+                "contact_pairs": pairs,
+                "stepper": name,
+                "dt_s": h,
+                "largest_abs_eigenvalue": float(np.abs(ev[0])),
+                "eigenvalues": " ".join(f"{z.real:.3g}{z.imag:+.2g}j" for z in ev),
             }
         )
     return rows
@@ -565,6 +664,13 @@ def main(argv: list[str] | None = None) -> None:
     su.add_argument("--repeats", type=int, default=3)
     sp = sub.add_parser("split", help="one step split into kernel / rod / contact / output")
     sp.add_argument("--ds", type=float, default=0.03)
+    sm = sub.add_parser(
+        "step-map", help="largest eigenvalues of the step map at a run's checkpoint or a state"
+    )
+    sm.add_argument("run", help="a job directory (its .hydra/config.yaml gives the scene)")
+    sm.add_argument("--state", help="an .npz with X, D, t (default: the run's checkpoint)")
+    sm.add_argument("--dt", type=float, default=5e-6, help="the implicit stepper's step, s")
+    sm.add_argument("--blocks", type=int, nargs="+", default=[8, 16])
     sub.add_parser("integrators", help="error against cost of Euler and Heun")
     sub.add_parser("peak", help="scalar FMA throughput (to infer the clock and FLOP peak)")
     args = p.parse_args(argv)
@@ -586,6 +692,8 @@ def main(argv: list[str] | None = None) -> None:
         print(_table(rows))
         if args.plot:
             plot_stability(rows, args.plot)
+    elif args.what == "step-map":
+        print(_table(bench_step_map(args.run, args.state, args.dt, args.blocks)))
     elif args.what == "split":
         print(_table(bench_split(args.ds)))
     elif args.what == "integrators":

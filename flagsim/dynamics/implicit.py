@@ -111,7 +111,7 @@ class LinearlyImplicit:
 
     def __init__(
         self,
-        block: int = 8,
+        block: int = 16,
         refresh: int = 50,
         reach: float = 3.0,
         max_move: float = 2.0,
@@ -186,15 +186,20 @@ class LinearlyImplicit:
         if self._lu is None:
             return None, U
         # Co-rotation: each node's triad has turned by R_k = D_k^T D_k(factored) since the
-        # factorization, and loads and mobility turn with their nodes, so
+        # factorization, and within one rod loads and mobility turn with its nodes, so
         # (I - h A_now)^-1 ~ R (I - h A_factored)^-1 R^T: the spinning rod's operator
-        # follows it between refreshes.
+        # follows it between refreshes.  A contact's stiffness does not turn with either
+        # rod: it lies along the line between two rods' points, and each rod spins about its
+        # own axis.  Turned with the triads it is off by the angle turned since the
+        # factorization (0.16 rad at 100 Hz over 50 steps of 5 us), at stiffness x step ~ 100,
+        # and that drove Fig. 8's bundle unstable; so nodes in contact keep the lab frame.
         rhs = h * np.hstack([V, W])
         nodes, motor = model.motor_increments(t, t + h)
         rhs[nodes] = motor
-        local = corotate(state.D, self._D_factored, rhs, True)
+        ref = np.where(self._covered[:, None, None], state.D, self._D_factored)
+        local = corotate(state.D, ref, rhs, True)
         x = self._lu.solve(local.ravel(), trans="T")
-        dq = corotate(state.D, self._D_factored, x.reshape(-1, 6), False)
+        dq = corotate(state.D, ref, x.reshape(-1, 6), False)
         return (dq if self._acceptable(dq, model) else None), U
 
     def _acceptable(self, dq: np.ndarray, model: Model) -> bool:

@@ -13,7 +13,7 @@ def make_stepper(
     eps: float,
     tolerance: float,
     first_step: float,
-    block: int = 8,
+    block: int = 16,
     refresh: int = 50,
 ) -> Stepper:
     """The stepper named ``integrator``.
