@@ -245,3 +245,23 @@ def test_the_step_map_tells_a_stable_block_from_an_unstable_one(tmp_path):
     assert rows["implicit, block 2"] > 1.5
     assert rows["implicit, block 16"] < 1.01
     assert rows["euler"] < 1.01
+
+
+def test_flagella_crossing_near_the_central_one_need_clusters_of_eight_blocks():
+    """Fig. 12 at t = 0.1237 s (a state of the run with clusters of at most 4 blocks, which
+    stopped 0.4 ms later, strain 1.18): the outer flagella pass within a blob of the central
+    one at an angle, so one cluster must hold blocks of several flagella.  With 4 blocks the
+    step map flips a perturbation's sign and grows it (eigenvalue -1.03); with the default 8
+    no eigenvalue is below -1."""
+    from flagsim.cli.bench import implicit_step_map, step_map_eigenvalues
+
+    data = np.load(Path(__file__).parent / "data" / "fig12_crossing.npz")
+    cfg = {"scene": {"layout": "central"}, "discretization": {"ds": 0.03, "eps_over_ds": 3.5}}
+    model = Model(build_scene_from(to_config(cfg)), "float64")
+    X, D, t = data["X"], data["D"], float(data["t"])
+    low = {}
+    for merge in (4, 8):
+        step = implicit_step_map(model, X, D, t, 5e-6, merge=merge)
+        low[merge] = step_map_eigenvalues(model, X, D, step).real.min()
+    assert low[4] < -1.01
+    assert low[8] > -1.005

@@ -305,34 +305,12 @@ def bench_speedup(
     return rows
 
 
-def bench_step_map(
-    run: str, state_path: str | None, dt: float, blocks: list[int], k: int = 4
-) -> list[dict]:
-    """The largest eigenvalues of the linearized step map of the run's scene at a state.
-
-    ``run`` is a job directory (its .hydra/config.yaml); the state is its checkpoint or
-    ``state_path`` (an .npz with X, D, t).  The step map is the stepper's own, differentiated
-    by central differences of 1e-6 (um, rad) and handed to ARPACK; for the implicit stepper
-    its factorization is made at the state and held, as between refreshes.  |eigenvalue|
-    > 1 means the step amplifies a perturbation there: forward Euler at 1e-7 s, and the
-    implicit stepper per block size, at ``dt``.
-    """
+def step_map_eigenvalues(model, X: np.ndarray, D: np.ndarray, step, k: int = 4) -> np.ndarray:
+    """The ``k`` largest eigenvalues (by modulus) of the linearization of ``step`` (State ->
+    State) at (X, D): central differences of 1e-6 (um, rad) handed to ARPACK, motor nodes
+    held.  |eigenvalue| > 1: the step amplifies a perturbation there."""
     import scipy.sparse.linalg as sla
-    from omegaconf import OmegaConf
 
-    from flagsim.config.build import build_scene_from, to_config
-    from flagsim.dynamics.implicit import LinearlyImplicit, _moved
-    from flagsim.dynamics.rhs import Model
-    from flagsim.dynamics.steppers import euler
-    from flagsim.run import checkpoint_path
-
-    cfg = OmegaConf.to_container(OmegaConf.load(f"{run}/.hydra/config.yaml"), resolve=True)
-    cfg.pop("hydra", None)
-    config = to_config(cfg)
-    model = Model(build_scene_from(config), "float64")  # float32 sums would be FD noise
-    data = np.load(state_path or checkpoint_path(f"{run}/result.h5"))
-    t = float(data["t"]) if "t" in data.files else int(data["step"]) * config.solver.dt
-    X, D = data["X"], data["D"]
     n = X.shape[0]
     free = np.ones(n, dtype=bool)
     free[model.motor_increments(0.0, 0.0)[0]] = False
@@ -343,43 +321,70 @@ def bench_step_map(
         rotate_frames(D, a * v[:, 3:], 1.0, turned)
         return State(X + a * v[:, :3], turned, np.zeros((0, 3)))
 
-    def spectrum(step) -> np.ndarray:
-        def apply(v):
-            a, b = step(shifted(v, 1e-6)), step(shifted(v, -1e-6))
-            turn = np.einsum("kij,kil->kjl", a.D, b.D)
-            axial = turn[:, [2, 0, 1], [1, 2, 0]] - turn[:, [1, 2, 0], [2, 0, 1]]
-            out = np.hstack([a.X - b.X, axial / 2]) / 2e-6
-            out[~free] = 0.0
-            return out.ravel()
+    def apply(v):
+        a, b = step(shifted(v, 1e-6)), step(shifted(v, -1e-6))
+        turn = np.einsum("kij,kil->kjl", a.D, b.D)
+        axial = turn[:, [2, 0, 1], [1, 2, 0]] - turn[:, [1, 2, 0], [2, 0, 1]]
+        out = np.hstack([a.X - b.X, axial / 2]) / 2e-6
+        out[~free] = 0.0
+        return out.ravel()
 
-        op = sla.LinearOperator((6 * n, 6 * n), matvec=apply, dtype=float)
-        ev = sla.eigs(op, k=k, which="LM", tol=1e-3, maxiter=300, return_eigenvectors=False)
-        return ev[np.argsort(-np.abs(ev))]
+    op = sla.LinearOperator((6 * n, 6 * n), matvec=apply, dtype=float)
+    ev = sla.eigs(op, k=k, which="LM", tol=1e-3, maxiter=300, return_eigenvectors=False)
+    return ev[np.argsort(-np.abs(ev))]
 
-    def implicit(block):
-        stepper = LinearlyImplicit(block=block)
-        stepper._prepare(model)
-        y0 = State(X, D, np.zeros((0, 3)))
-        model.rates(y0, t)
-        stepper._factor(model, y0, dt)
 
-        def step(y):
-            V, W, U = model.rates(y, t)
-            rhs = dt * np.hstack([V, W])
-            nodes, motor = model.motor_increments(t, t + dt)
-            rhs[nodes] = motor
-            dq = stepper._lu.solve(rhs.ravel(), trans="T").reshape(-1, 6)
-            return _moved(model, y, dq, dt, U, t + dt)
+def implicit_step_map(model, X: np.ndarray, D: np.ndarray, t: float, dt: float, **kw):
+    """One implicit step of dt from time t with the factorization made at (X, D) and held, as
+    between refreshes (``kw``: LinearlyImplicit's settings)."""
+    from flagsim.dynamics.implicit import LinearlyImplicit, _moved
 
-        return step
+    stepper = LinearlyImplicit(**kw)
+    stepper._prepare(model)
+    start = State(X, D, np.zeros((0, 3)))
+    model.rates(start, t)
+    stepper._factor(model, start, dt)
 
+    def step(y):
+        V, W, U = model.rates(y, t)
+        rhs = dt * np.hstack([V, W])
+        nodes, motor = model.motor_increments(t, t + dt)
+        rhs[nodes] = motor
+        dq = stepper._lu.solve(rhs.ravel(), trans="T").reshape(-1, 6)
+        return _moved(model, y, dq, dt, U, t + dt)
+
+    return step
+
+
+def bench_step_map(run: str, state_path: str | None, dt: float, blocks: list[int]) -> list[dict]:
+    """The largest eigenvalues of the step map of a run's scene at a state
+    (:func:`step_map_eigenvalues`): forward Euler at 1e-7 s and the implicit stepper at
+    ``dt`` per block size.  ``run`` is a job directory (its .hydra/config.yaml); the state is
+    its checkpoint or ``state_path`` (an .npz with X, D, t).  Float64 sums (float32 would be
+    noise in the differences)."""
+    from omegaconf import OmegaConf
+
+    from flagsim.config.build import build_scene_from, to_config
+    from flagsim.dynamics.rhs import Model
+    from flagsim.dynamics.steppers import euler
+    from flagsim.run import checkpoint_path
+
+    cfg = OmegaConf.to_container(OmegaConf.load(f"{run}/.hydra/config.yaml"), resolve=True)
+    cfg.pop("hydra", None)
+    config = to_config(cfg)
+    model = Model(build_scene_from(config), "float64")
+    data = np.load(state_path or checkpoint_path(f"{run}/result.h5"))
+    t = float(data["t"]) if "t" in data.files else int(data["step"]) * config.solver.dt
+    X, D = data["X"], data["D"]
     model.loads(X, D, t)
     pairs = model.contact_pairs
     cases = [("euler", 1e-7, lambda y: euler(model, y, t, 1e-7))]
-    cases += [(f"implicit, block {b}", dt, implicit(b)) for b in blocks]
+    cases += [
+        (f"implicit, block {b}", dt, implicit_step_map(model, X, D, t, dt, block=b)) for b in blocks
+    ]
     rows = []
     for name, h, step in cases:
-        ev = spectrum(step)
+        ev = step_map_eigenvalues(model, X, D, step)
         rows.append(
             {
                 "t_s": t,

@@ -104,6 +104,9 @@ def _root(parent: np.ndarray, i: int) -> int:
 class LinearlyImplicit:
     """The linearly implicit cluster-Jacobi stepper (module docstring).
 
+    Clusters are blocks of ``block`` nodes merged across flagella within ``reach`` x eps, up
+    to ``merge`` blocks: where the outer flagella of Fig. 12 cross near the central one, 4
+    blocks left the step map an eigenvalue of -1.03 and 8 none below -1 (docs/stability.md).
     ``h`` (s) is the substep in force (inf: the loop's dt); it is saved in checkpoints.
     Counters since this process started: ``accepted`` and ``rejected`` substeps and
     ``factorizations``.
@@ -114,6 +117,7 @@ class LinearlyImplicit:
         block: int = 16,
         refresh: int = 50,
         reach: float = 3.0,
+        merge: int = 8,
         max_move: float = 2.0,
         max_turn: float = 1.0,
         max_halvings: int = 10,
@@ -121,6 +125,7 @@ class LinearlyImplicit:
         self.block = block
         self.refresh = refresh
         self.reach = reach
+        self.merge = merge
         self.max_move = max_move
         self.max_turn = max_turn
         self.max_halvings = max_halvings
@@ -140,7 +145,8 @@ class LinearlyImplicit:
 
     def _factor(self, model: Model, state: State, h: float) -> None:
         sc = model.scene
-        members, cstart = clusters(sc, state.X, self.block, self.reach * sc.eps, 4 * self.block)
+        cap = self.merge * self.block
+        members, cstart = clusters(sc, state.X, self.block, self.reach * sc.eps, cap)
         cluster = np.empty(sc.n_nodes, dtype=np.int64)
         cluster[members] = np.repeat(np.arange(cstart.size - 1), np.diff(cstart))
         J = model.load_jacobian(state)
@@ -169,7 +175,11 @@ class LinearlyImplicit:
         self._covered[model.pairs.ravel()] = True
         self._D_factored = state.D.copy()
         try:
-            self._lu = splu(At, permc_spec="COLAMD")
+            # A is structurally symmetric with a heavy diagonal (1 + step x stiffness): a
+            # symmetric ordering without pivoting fills half as much as COLAMD with partial
+            # pivoting (Fig. 8's bundle: 2.0 M against 4.4 M entries, factor 1.4x and solve
+            # 1.6x faster, the same solution to 1e-13); a zero pivot is a failed step
+            self._lu = splu(At, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0)
         except RuntimeError:  # exactly singular
             self._lu = None
 
