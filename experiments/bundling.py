@@ -1,0 +1,65 @@
+"""How a multi-flagella run bundles, over time: a Markdown table for docs/results.md.
+
+    python experiments/bundling.py RESULT.h5 [--every 0.05]
+
+Per output time (every ``--every`` s): the mean and largest distance between free ends
+(a bundle is complete when every pair is within 0.5 um, flagsim.analysis.metrics), the
+closest approach of two flagella and where it is (arclength s from each motor), the total
+contact force and the flux through the default disk.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+
+import numpy as np
+import xarray as xr
+
+from flagsim.analysis.metrics import tip_distances
+
+
+def closest_points(X: np.ndarray, s: np.ndarray) -> tuple[float, str]:
+    """Smallest distance (um) between points of two flagella at one time, and where."""
+    best, where = np.inf, ""
+    for a, b in itertools.combinations(range(X.shape[0]), 2):
+        d = np.linalg.norm(X[a, :, None] - X[b, None, :], axis=-1)
+        if np.isfinite(d).any() and np.nanmin(d) < best:
+            i, j = np.unravel_index(np.nanargmin(d), d.shape)
+            best, where = float(d[i, j]), f"{a}-{b} at s = {s[i]:.2f}, {s[j]:.2f}"
+    return best, where
+
+
+def table(ds: xr.Dataset, every: float) -> str:
+    t = ds.time.values
+    tips = tip_distances(ds)
+    # g um/s^2 -> pN: 1e-3 kg x 1e-6 m / s^2 = 1e-9 N
+    force = ds.contact_force.values.sum(axis=1) if "contact_force" in ds else np.zeros(t.size)
+    keep = np.flatnonzero(np.isclose(np.mod(t + 1e-9, every), 0.0, atol=2e-9))
+    keep = np.union1d(keep, [t.size - 1])
+    lines = [
+        "| t (s) | mean tip distance (um) | largest (um) | closest approach (um) | where (um) "
+        "| contact force (pN) | flux (um^3/s) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for k in keep:
+        d, where = closest_points(ds.X.values[k], ds.s.values)
+        lines.append(
+            f"| {t[k]:.3f} | {tips[k].mean():.3f} | {tips[k].max():.3f} | {d:.3f} | {where} "
+            f"| {1e3 * force[k]:.3g} | {float(ds.flux.values[k]):.2f} |"
+        )
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("result")
+    p.add_argument("--every", type=float, default=0.05, help="s between rows")
+    a = p.parse_args(argv)
+    with xr.open_dataset(a.result, engine="h5netcdf") as ds:
+        print(table(ds.load(), a.every))
+        print(f"\ncomplete: {ds.attrs.get('complete')}, stop: {ds.attrs.get('stop_reason', '')}")
+
+
+if __name__ == "__main__":
+    main()
