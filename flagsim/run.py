@@ -139,12 +139,26 @@ def _resume_point(output: str | Path, config_yaml: str):
         raise ConfigError(f"cannot resume {output}: no checkpoint {ckpt} beside it")
     with xr.open_dataset(output, engine="h5netcdf") as ds:
         stored = ds.attrs.get("config", "")
-    if _comparable(stored) != _comparable(config_yaml):
+    was, now = _comparable(stored), _comparable(config_yaml)
+    if was != now:
+        changed = ", ".join(f"{k} = {a!r} there, {b!r} now" for k, a, b in _differences(was, now))
         raise ConfigError(
-            f"cannot resume {output}: it was made with a different configuration (only t_end "
-            "may change on resume)"
+            f"cannot resume {output}: it was made with a different configuration ({changed}; "
+            "only t_end may change on resume): set those keys as they were, or start afresh"
         )
     return load_checkpoint(ckpt)
+
+
+def _differences(a: dict, b: dict, prefix: str = "") -> list[tuple[str, Any, Any]]:
+    """(dotted key, value in a, value in b) wherever two nested configs differ."""
+    out = []
+    for key in sorted(set(a) | set(b), key=str):
+        x, y = a.get(key), b.get(key)
+        if isinstance(x, dict) and isinstance(y, dict):
+            out += _differences(x, y, f"{prefix}{key}.")
+        elif x != y:
+            out.append((f"{prefix}{key}", x, y))
+    return out
 
 
 def run_attrs(config: Config, scene, dt: float) -> dict:

@@ -134,7 +134,9 @@ def test_result_file_is_self_describing(tmp_path):
         assert "git_revision" in ds.attrs and "kink_speed: 90.0" in ds.attrs["config"]
     with pytest.raises(ConfigError, match="exists"):
         flagsim.simulate(cfg, output=out)
-    with pytest.raises(ConfigError, match="different configuration"):
+    with pytest.raises(
+        ConfigError, match=r"different configuration \(motor\.rate = 100\.0 there, 50\.0 now"
+    ):
         flagsim.simulate({**cfg, "resume": True, "motor": {"rate": 50.0}}, output=out)
     flagsim.simulate({**cfg, "output": {"every": 1e-4, "overwrite": True}}, output=out)
     with xr.open_dataset(out, engine="h5netcdf") as ds:
