@@ -265,3 +265,28 @@ def test_flagella_crossing_near_the_central_one_need_clusters_of_eight_blocks():
         low[merge] = step_map_eigenvalues(model, X, D, step).real.min()
     assert low[4] < -1.01
     assert low[8] > -1.005
+
+
+def test_a_contact_after_the_factorization_is_added_exactly_by_a_low_rank_update():
+    """Factor Fig. 8's bundle as if its points were not in contact, then take the contact
+    pairs by the Woodbury update: the step is the one of a factorization with them."""
+    data = np.load(Path(__file__).parent / "data" / "fig8_bundle.npz")
+    cfg = {"scene": {"layout": "ring", "n": 4}, "discretization": {"ds": 0.03, "eps_over_ds": 3.5}}
+    model = Model(build_scene_from(to_config(cfg)))
+    state = State(data["X"], data["D"], np.zeros((0, 3)))
+    t, h = float(data["t"]), 5e-6
+    model.rates(state, t)
+    pairs = model.pairs.copy()
+    assert pairs.shape[0] > 0
+    fresh = LinearlyImplicit()
+    fresh._prepare(model)
+    expected, _ = fresh._solve(model, state, t, h, scheduled=True)
+    updated = LinearlyImplicit()
+    updated._prepare(model)
+    model.pairs = pairs[:0]
+    updated._factor(model, state, h)  # no contact stiffness in it
+    model.pairs = pairs
+    updated._cover(model, state, h, pairs)
+    assert updated.factorizations == 1 and updated._update is not None
+    got, _ = updated._solve(model, state, t, h, scheduled=False)
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-9 * np.abs(expected).max())

@@ -17,8 +17,8 @@ much as its own, which is why close blocks of different rods share a cluster: wi
 flagella 0.17 um apart go unstable at 1e-5 s.  The far field and everything slow stay
 explicit, in f.  The step is first order whatever J and M_c are (a W-method), so the
 Jacobian and the sparse LU factorization are reused for ``refresh`` steps, turned with each
-node's triad in between (co-rotation, below), and refreshed early when the substep changes
-or points of two flagella come into contact that the factorization does not cover.
+node's triad in between (co-rotation, below), and refreshed early when the substep changes;
+contacts that come in between are added to it by low-rank (Woodbury) updates.
 
 Motor nodes' rows are the identity with their prescribed increment on the right, so the
 motor turns exactly and its neighbours respond to it implicitly; the triads turn by the
@@ -47,6 +47,7 @@ from flagsim.dynamics.steppers import BlowupError
 from flagsim.kernels.contact import close_pairs
 from flagsim.kernels.implicit import implicit_csr
 from flagsim.kernels.rod import corotate, rotate_frames
+from flagsim.kernels.stokes import pair_mobility
 from flagsim.model.scene import Scene
 
 
@@ -118,6 +119,7 @@ class LinearlyImplicit:
         refresh: int = 50,
         reach: float = 3.0,
         merge: int = 8,
+        max_update: int = 24,
         max_move: float = 2.0,
         max_turn: float = 1.0,
         max_halvings: int = 10,
@@ -126,6 +128,7 @@ class LinearlyImplicit:
         self.refresh = refresh
         self.reach = reach
         self.merge = merge
+        self.max_update = max_update
         self.max_move = max_move
         self.max_turn = max_turn
         self.max_halvings = max_halvings
@@ -174,6 +177,9 @@ class LinearlyImplicit:
         self._covered = np.zeros(sc.n_nodes, dtype=bool)
         self._covered[model.pairs.ravel()] = True
         self._D_factored = state.D.copy()
+        self._cluster_of = (members, cstart, cluster)
+        self._pairs_factored = _pair_keys(model.pairs, sc.n_nodes)
+        self._update = None  # rank-one terms for contacts since the factorization
         try:
             # A is structurally symmetric with a heavy diagonal (1 + step x stiffness): a
             # symmetric ordering without pivoting fills half as much as COLAMD with partial
@@ -184,15 +190,73 @@ class LinearlyImplicit:
             self._lu = None
 
     def _stale(self, model: Model, h: float, scheduled: bool) -> bool:
-        if self._lu is None or scheduled or h != self._h_factored:
-            return True
-        return model.pairs.shape[0] > 0 and not self._covered[model.pairs.ravel()].all()
+        return self._lu is None or scheduled or h != self._h_factored
+
+    def _cover(self, model: Model, state: State, h: float, new: np.ndarray) -> None:
+        """Add the normal stiffness of the contact pairs ``new`` (P, 2) that came since the
+        factorization, as the factorization itself would: for a pair within one cluster
+        J gains -k w w^T, w = (e at i, -e at j), and A the rank-one term h k (M_c w) w^T;
+        for a pair across clusters, each point's own block gains -k e e^T (two terms).  The
+        solve takes them by the Woodbury identity.  A refresh costs 0.13 s on Fig. 8's
+        bundle, where new points touch every ~15 steps; a term costs one solve (2.5 ms)
+        when it comes and nothing after.  Past ``max_update`` terms, a refresh instead.
+        """
+        sc = model.scene
+        members, cstart, cluster = self._cluster_of
+        terms = []  # (k, [(node, force direction)])
+        for i, j in new:
+            if self._held[i] or self._held[j]:
+                continue
+            e = state.X[i] - state.X[j]
+            e /= np.linalg.norm(e)
+            k = sc.contact.stiffness * 0.5 * (sc.ds_node[i] + sc.ds_node[j]) / sc.contact.distance
+            if cluster[i] == cluster[j]:
+                terms.append((k, [(i, e), (j, -e)]))
+            else:
+                terms += [(k, [(i, e)]), (k, [(j, e)])]
+        old = 0 if self._update is None else self._update[0].shape[0]
+        if old + len(terms) > self.max_update:
+            self._factor(model, state, h)
+            return
+        self._covered[new.ravel()] = True
+        self._pairs_factored = np.union1d(self._pairs_factored, _pair_keys(new, sc.n_nodes))
+        if not terms:
+            return
+        V = np.zeros((len(terms), 6 * sc.n_nodes))
+        U = np.zeros((6 * sc.n_nodes, len(terms)))
+        P = np.empty((6, 6))
+        for q, (k, forces) in enumerate(terms):
+            for n, f in forces:
+                V[q, 6 * n : 6 * n + 3] = f
+                c = cluster[n]
+                for a in members[cstart[c] : cstart[c + 1]]:
+                    if not self._held[a]:
+                        dx = state.X[a] - state.X[n]
+                        pair_mobility(dx[0], dx[1], dx[2], sc.eps, sc.fluid.viscosity, P)
+                        U[6 * a : 6 * a + 6, q] += h * k * (P[:, :3] @ f)
+                U[6 * n : 6 * n + 3, q] += h * k * self._slip[n] * f
+        ref = np.where(self._covered[:, None, None], state.D, self._D_factored)
+        Z = np.stack([self._apply_inverse(state.D, ref, u) for u in U.T], axis=1)
+        if self._update is not None:
+            V = np.vstack([self._update[0], V])
+            Z = np.hstack([self._update[1], Z])
+        self._update = (V, Z, np.linalg.inv(np.eye(V.shape[0]) + V @ Z))
+
+    def _apply_inverse(self, D: np.ndarray, ref: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """(R (I - h M_c J)_factored^-1 R^T) b for b (6N,), R each node's turn since then."""
+        local = corotate(D, ref, b.reshape(-1, 6), True)
+        x = self._lu.solve(local.ravel(), trans="T")
+        return corotate(D, ref, x.reshape(-1, 6), False).ravel()
 
     def _solve(self, model: Model, state: State, t: float, h: float, scheduled: bool):
         """Increments (N, 6) and tracer velocities of one substep, or None if it fails."""
         V, W, U = model.rates(state, t)
         if self._stale(model, h, scheduled):
             self._factor(model, state, h)
+        elif model.pairs.shape[0]:
+            new = ~np.isin(_pair_keys(model.pairs, model.scene.n_nodes), self._pairs_factored)
+            if new.any():
+                self._cover(model, state, h, model.pairs[new])
         if self._lu is None:
             return None, U
         # Co-rotation: each node's triad has turned by R_k = D_k^T D_k(factored) since the
@@ -207,9 +271,11 @@ class LinearlyImplicit:
         nodes, motor = model.motor_increments(t, t + h)
         rhs[nodes] = motor
         ref = np.where(self._covered[:, None, None], state.D, self._D_factored)
-        local = corotate(state.D, ref, rhs, True)
-        x = self._lu.solve(local.ravel(), trans="T")
-        dq = corotate(state.D, ref, x.reshape(-1, 6), False)
+        x = self._apply_inverse(state.D, ref, rhs.ravel())
+        if self._update is not None:  # Woodbury: (A + U V^T)^-1 = A^-1 - Z C^-1 V^T A^-1
+            V, Z, C_inv = self._update
+            x -= Z @ (C_inv @ (V @ x))
+        dq = x.reshape(-1, 6)
         return (dq if self._acceptable(dq, model) else None), U
 
     def _acceptable(self, dq: np.ndarray, model: Model) -> bool:
@@ -255,6 +321,11 @@ def _moved(model: Model, state: State, dq: np.ndarray, h: float, U, t1: float) -
     new = State(state.X + dq[:, :3], D, state.P + h * U)
     model.constrain(new, t1)
     return new
+
+
+def _pair_keys(pairs: np.ndarray, n: int) -> np.ndarray:
+    """Sorted integer keys i n + j of point pairs (P, 2)."""
+    return np.sort(pairs[:, 0] * n + pairs[:, 1])
 
 
 def _contact_cross_blocks(model: Model, X: np.ndarray, cluster: np.ndarray):
