@@ -8,7 +8,7 @@ import pytest
 
 import flagsim
 from flagsim.config.build import ConfigError, build_scene_from, to_config
-from flagsim.dynamics.implicit import LinearlyImplicit, node_blocks
+from flagsim.dynamics.implicit import LinearlyImplicit, new_pairs, node_blocks
 from flagsim.dynamics.rhs import Model, State
 from flagsim.dynamics.stability import euler_limit
 from flagsim.dynamics.steppers import STEPPERS, BlowupError
@@ -290,3 +290,9 @@ def test_a_contact_after_the_factorization_is_added_exactly_by_a_low_rank_update
     assert updated.factorizations == 1 and updated._update is not None
     got, _ = updated._solve(model, state, t, h, scheduled=False)
     np.testing.assert_allclose(got, expected, rtol=0, atol=1e-9 * np.abs(expected).max())
+
+
+def test_new_contact_pairs_are_found_whatever_their_order():
+    known = np.array([3 * 10 + 7, 1 * 10 + 9])  # keys i n + j, n = 10
+    pairs = np.array([[5, 8], [3, 7], [0, 2], [1, 9]])  # not in key order
+    np.testing.assert_array_equal(new_pairs(pairs, known, 10), [[5, 8], [0, 2]])

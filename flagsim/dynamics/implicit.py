@@ -178,7 +178,7 @@ class LinearlyImplicit:
         self._covered[model.pairs.ravel()] = True
         self._D_factored = state.D.copy()
         self._cluster_of = (members, cstart, cluster)
-        self._pairs_factored = _pair_keys(model.pairs, sc.n_nodes)
+        self._pairs_factored = np.unique(_pair_keys(model.pairs, sc.n_nodes))
         self._update = None  # rank-one terms for contacts since the factorization
         try:
             # A is structurally symmetric with a heavy diagonal (1 + step x stiffness): a
@@ -254,9 +254,9 @@ class LinearlyImplicit:
         if self._stale(model, h, scheduled):
             self._factor(model, state, h)
         elif model.pairs.shape[0]:
-            new = ~np.isin(_pair_keys(model.pairs, model.scene.n_nodes), self._pairs_factored)
-            if new.any():
-                self._cover(model, state, h, model.pairs[new])
+            new = new_pairs(model.pairs, self._pairs_factored, model.scene.n_nodes)
+            if new.shape[0]:
+                self._cover(model, state, h, new)
         if self._lu is None:
             return None, U
         # Co-rotation: each node's triad has turned by R_k = D_k^T D_k(factored) since the
@@ -324,8 +324,13 @@ def _moved(model: Model, state: State, dq: np.ndarray, h: float, U, t1: float) -
 
 
 def _pair_keys(pairs: np.ndarray, n: int) -> np.ndarray:
-    """Sorted integer keys i n + j of point pairs (P, 2)."""
-    return np.sort(pairs[:, 0] * n + pairs[:, 1])
+    """Integer keys i n + j of point pairs (P, 2), in their order."""
+    return pairs[:, 0] * n + pairs[:, 1]
+
+
+def new_pairs(pairs: np.ndarray, known: np.ndarray, n: int) -> np.ndarray:
+    """The rows of ``pairs`` (P, 2), in any order, whose keys are not in ``known``."""
+    return pairs[~np.isin(_pair_keys(pairs, n), known)]
 
 
 def _contact_cross_blocks(model: Model, X: np.ndarray, cluster: np.ndarray):
