@@ -34,6 +34,7 @@ RUNS = {  # name: overrides; the first is the reference
     "implicit_5e-6": [],
     "implicit_1e-5": ["solver.dt=1e-5"],
     "implicit_block8": ["solver.block=8"],
+    "implicit_block16": ["solver.block=16"],
     "quick_1e-5": ["resolution=quick"],
     "quick_2e-5": ["resolution=quick", "solver.dt=2e-5"],
 }

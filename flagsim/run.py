@@ -24,7 +24,7 @@ from flagsim.simulation.progress import Progress, interactive
 
 
 def check_time_step(
-    dt: float, scene, allow_unstable: bool = False, integrator: str = "euler", block: int = 16
+    dt: float, scene, allow_unstable: bool = False, integrator: str = "euler", block: int = 32
 ) -> None:
     """Refuse (or, if allowed, warn about) a time step past the integrator's estimated limit."""
     limit, mode = step_limit(scene, integrator, block)

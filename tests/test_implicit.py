@@ -164,7 +164,7 @@ def test_a_failing_step_is_retried_smaller_and_then_stops_clearly():
 
 def test_a_step_past_the_implicit_limit_is_refused_naming_it():
     with pytest.raises(ConfigError, match=r"limit .* of the implicit stepper .* solver\.block"):
-        flagsim.simulate({**SHORT, "solver": {"integrator": "implicit", "dt": 1e-2}})
+        flagsim.simulate({**SHORT, "solver": {"integrator": "implicit", "dt": 0.5}})
 
 
 def test_two_flagella_through_contact_track_euler_and_record_the_contact_force():
@@ -247,12 +247,12 @@ def test_the_step_map_tells_a_stable_block_from_an_unstable_one(tmp_path):
     assert rows["euler"] < 1.01
 
 
-def test_flagella_crossing_near_the_central_one_need_clusters_of_eight_blocks():
+def test_flagella_crossing_near_the_central_one_need_clusters_of_128_nodes():
     """Fig. 12 at t = 0.1237 s (a state of the run with clusters of at most 4 blocks, which
     stopped 0.4 ms later, strain 1.18): the outer flagella pass within a blob of the central
-    one at an angle, so one cluster must hold blocks of several flagella.  With 4 blocks the
-    step map flips a perturbation's sign and grows it (eigenvalue -1.03); with the default 8
-    no eigenvalue is below -1."""
+    one at an angle, so one cluster must hold blocks of several flagella.  With 4 blocks of 16
+    (64 nodes) the step map flips a perturbation's sign and grows it (eigenvalue -1.03); with
+    8 (128 nodes, the default's 4 blocks of 32) no eigenvalue is below -1."""
     from flagsim.cli.bench import implicit_step_map, step_map_eigenvalues
 
     data = np.load(Path(__file__).parent / "data" / "fig12_crossing.npz")
@@ -261,7 +261,7 @@ def test_flagella_crossing_near_the_central_one_need_clusters_of_eight_blocks():
     X, D, t = data["X"], data["D"], float(data["t"])
     low = {}
     for merge in (4, 8):
-        step = implicit_step_map(model, X, D, t, 5e-6, merge=merge)
+        step = implicit_step_map(model, X, D, t, 5e-6, block=16, merge=merge)
         low[merge] = step_map_eigenvalues(model, X, D, step).real.min()
     assert low[4] < -1.01
     assert low[8] > -1.005
@@ -296,3 +296,22 @@ def test_new_contact_pairs_are_found_whatever_their_order():
     known = np.array([3 * 10 + 7, 1 * 10 + 9])  # keys i n + j, n = 10
     pairs = np.array([[5, 8], [3, 7], [0, 2], [1, 9]])  # not in key order
     np.testing.assert_array_equal(new_pairs(pairs, known, 10), [[5, 8], [0, 2]])
+
+
+def test_a_tight_bundle_needs_blocks_of_32_nodes():
+    """Fig. 8's ring at t = 0.316 s (a state of the run with blocks of 16, which went
+    unstable 0.1 ms later: a node's move doubling every two steps): the four flagella are
+    pressed together over more of their length, and blocks of 16 leave the step map an
+    eigenvalue of -1.33; the default 32 none below -1."""
+    from flagsim.cli.bench import implicit_step_map, step_map_eigenvalues
+
+    data = np.load(Path(__file__).parent / "data" / "fig8_tight_bundle.npz")
+    cfg = {"scene": {"layout": "ring", "n": 4}, "discretization": {"ds": 0.03, "eps_over_ds": 3.5}}
+    model = Model(build_scene_from(to_config(cfg)), "float64")
+    X, D, t = data["X"], data["D"], float(data["t"])
+    low = {}
+    for block, merge in ((16, 8), (32, 4)):
+        step = implicit_step_map(model, X, D, t, 5e-6, block=block, merge=merge)
+        low[block] = step_map_eigenvalues(model, X, D, step).real.min()
+    assert low[16] < -1.1
+    assert low[32] > -1.005

@@ -145,9 +145,9 @@ class SolverConfig:
     # implicit (linearly implicit Euler, the rod's local stiffness implicit through the
     # mobility's blocks of `block` nodes: steps ~100x Euler's limit; flagsim.dynamics.implicit)
     integrator: str = "implicit"
-    # implicit: nodes per block of the mobility kept implicit (8 | 16 | 32 ...); 16, not 8,
-    # holds four flagella in a bundle at 5 us (docs/stability.md, "Contact")
-    block: int = 16
+    # implicit: nodes per block of the mobility kept implicit (8 | 16 | 32 ...); 32 holds four
+    # flagella in a tight bundle at 5 us, 8 and 16 do not (docs/stability.md, "Contact")
+    block: int = 32
     refresh: int = 50  # implicit: steps between refreshes of its Jacobian and factorization
     tolerance: float = 1.0e-4  # adaptive: local position error allowed per substep, um
     # precision of the regularized Stokes sums: float64 | float32 (about 2x faster kernel;

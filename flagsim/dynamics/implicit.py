@@ -106,8 +106,10 @@ class LinearlyImplicit:
     """The linearly implicit cluster-Jacobi stepper (module docstring).
 
     Clusters are blocks of ``block`` nodes merged across flagella within ``reach`` x eps, up
-    to ``merge`` blocks: where the outer flagella of Fig. 12 cross near the central one, 4
-    blocks left the step map an eigenvalue of -1.03 and 8 none below -1 (docs/stability.md).
+    to ``merge`` blocks.  Both were set by the step map's eigenvalues (docs/stability.md):
+    four flagella in a tight bundle (Fig. 8 at 0.316 s) need blocks of 32 (16: -1.33), and
+    where Fig. 12's outer flagella cross near the central one a cluster must hold 128 nodes
+    (64: -1.03).
     ``h`` (s) is the substep in force (inf: the loop's dt); it is saved in checkpoints.
     Counters since this process started: ``accepted`` and ``rejected`` substeps and
     ``factorizations``.
@@ -115,10 +117,10 @@ class LinearlyImplicit:
 
     def __init__(
         self,
-        block: int = 16,
+        block: int = 32,
         refresh: int = 50,
         reach: float = 3.0,
-        merge: int = 8,
+        merge: int = 4,
         max_update: int = 24,
         max_move: float = 2.0,
         max_turn: float = 1.0,

@@ -13,7 +13,7 @@ def make_stepper(
     eps: float,
     tolerance: float,
     first_step: float,
-    block: int = 16,
+    block: int = 32,
     refresh: int = 50,
 ) -> Stepper:
     """The stepper named ``integrator``.

@@ -59,7 +59,7 @@ def implicit_gain(block: int, ds: float, eps: float) -> float:
     return 12.0 * (block * ds / eps) ** 2.7
 
 
-def step_limit(scene: Scene, integrator: str, block: int = 16) -> tuple[float, str]:
+def step_limit(scene: Scene, integrator: str, block: int = 32) -> tuple[float, str]:
     """The largest step (s) flagsim allows ``integrator`` on ``scene``, and what sets it."""
     limit, mode = euler_limit(scene)
     if integrator == "implicit":
