@@ -1,11 +1,12 @@
 """How a multi-flagella run bundles, over time: a Markdown table for docs/results.md.
 
-    python experiments/bundling.py RESULT.h5 [--every 0.05]
+    python experiments/bundling.py RESULT.h5 [--every 0.05] [--against OTHER.h5]
 
 Per output time (every ``--every`` s): the mean and largest distance between free ends
 (a bundle is complete when every pair is within 0.5 um, flagsim.analysis.metrics), the
 closest approach of two flagella and where it is (arclength s from each motor), the total
-contact force and the flux through the default disk.
+contact force and the flux through the default disk; with ``--against``, the largest
+distance of any tip from the same tip in another run of the scene (um).
 """
 
 from __future__ import annotations
@@ -30,23 +31,29 @@ def closest_points(X: np.ndarray, s: np.ndarray) -> tuple[float, str]:
     return best, where
 
 
-def table(ds: xr.Dataset, every: float) -> str:
+def table(ds: xr.Dataset, every: float, other: xr.Dataset | None = None) -> str:
     t = ds.time.values
     tips = tip_distances(ds)
+    apart = np.full(t.size, np.nan)
+    if other is not None:
+        n = min(t.size, other.sizes["time"])
+        apart[:n] = np.linalg.norm(ds.tip.values[:n] - other.tip.values[:n], axis=-1).max(-1)
     # g um/s^2 -> pN: 1e-3 kg x 1e-6 m / s^2 = 1e-9 N
     force = ds.contact_force.values.sum(axis=1) if "contact_force" in ds else np.zeros(t.size)
     keep = np.flatnonzero(np.isclose(np.mod(t + 1e-9, every), 0.0, atol=2e-9))
     keep = np.union1d(keep, [t.size - 1])
     lines = [
         "| t (s) | mean tip distance (um) | largest (um) | closest approach (um) | where (um) "
-        "| contact force (pN) | flux (um^3/s) |",
-        "|---|---|---|---|---|---|---|",
+        "| contact force (pN) | flux (um^3/s) |"
+        + (" tips from the other run (um) |" if other else ""),
+        "|---|---|---|---|---|---|---|" + ("---|" if other else ""),
     ]
     for k in keep:
         d, where = closest_points(ds.X.values[k], ds.s.values)
         lines.append(
             f"| {t[k]:.3f} | {tips[k].mean():.3f} | {tips[k].max():.3f} | {d:.3f} | {where} "
             f"| {1e3 * force[k]:.3g} | {float(ds.flux.values[k]):.2f} |"
+            + (f" {apart[k]:.4f} |" if other else "")
         )
     return "\n".join(lines)
 
@@ -55,9 +62,11 @@ def main(argv: list[str] | None = None) -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("result")
     p.add_argument("--every", type=float, default=0.05, help="s between rows")
+    p.add_argument("--against", help="another result of the same scene, to compare tips with")
     a = p.parse_args(argv)
+    other = xr.open_dataset(a.against, engine="h5netcdf").load() if a.against else None
     with xr.open_dataset(a.result, engine="h5netcdf") as ds:
-        print(table(ds.load(), a.every))
+        print(table(ds.load(), a.every, other))
         print(f"\ncomplete: {ds.attrs.get('complete')}, stop: {ds.attrs.get('stop_reason', '')}")
 
 
