@@ -190,12 +190,13 @@ def test_two_flagella_through_contact_track_euler_and_record_the_contact_force()
 
 def test_four_flagella_in_a_bundle_at_the_papers_physics_step_through_contact():
     """Fig. 8's ring at t = 0.1566 s (a state of the implicit run, blocks of 16, where the
-    four flagella press together near s = 2.9 um): 100 steps of 5 us through the contacts.
+    four flagella press together near s = 2.9 um): 100 steps of 5 us through the contacts
+    with the default stepper.
 
-    Two faults stopped this run (docs/stability.md, "Contact"): a reused operator turned
-    with each node's triad where it links two flagella (4 contacts became 60, halvings
-    without end, 30 rejected substeps here), and blocks of 8 nodes, too short for four rods
-    within a blob of each other (the step map's largest eigenvalue -1.4 there)."""
+    Two faults stopped this run (docs/stability.md, "Four flagella in a bundle"): a reused
+    operator that turned the contacts' stiffness with each node's triad (4 contacts became
+    60, halvings without end, 30 rejected substeps here), and blocks of 8 nodes, too short
+    for four rods within a blob of each other (the step map's eigenvalue -1.4 there)."""
     data = np.load(Path(__file__).parent / "data" / "fig8_bundle.npz")
     cfg = to_config(
         {
@@ -223,7 +224,7 @@ def test_four_flagella_in_a_bundle_at_the_papers_physics_step_through_contact():
 
 def test_the_step_map_tells_a_stable_block_from_an_unstable_one(tmp_path):
     """`flagsim-bench step-map` at a run's checkpoint: at 30 x Euler's limit blocks of 2
-    nodes (predicted gain 2.6) amplify a perturbation, blocks of 16 (the default) do not,
+    nodes (predicted gain 2.6) amplify a perturbation, blocks of 16 do not,
     and Euler at 1e-7 s, far below its limit here, does not either."""
     import subprocess
     import sys

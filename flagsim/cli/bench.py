@@ -260,7 +260,7 @@ def bench_speedup(
 ) -> list[dict]:
     """Wall time per simulated second at the paper's physics: the paper's forward Euler
     (1e-7 s, float64 sums) against `resolution=paper`'s default, the implicit stepper at
-    5e-6 s with float32 sums (blocks of 16, refresh every 50 steps, so its factorizations
+    5e-6 s with float32 sums (blocks of 32, refresh every 50 steps, so its factorizations
     are amortized as in a run), for 1 and 4 flagella timed alternately from the same spun-up
     state, and for the four in a bundle, in contact (the state ``bundle``, Fig. 8's ring at
     t = 0.1566 s, if that file is there); medians over ``repeats``."""
