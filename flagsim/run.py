@@ -89,6 +89,8 @@ def simulate(
         writer = MemoryWriter(every, spec)
     else:
         resume_from = None
+        if Path(output).exists() and config.resume and _killed_before_first_batch(output):
+            Path(output).unlink()  # it holds no frame: nothing to resume, start afresh
         if Path(output).exists() and config.resume:
             step0, X, D, P, h = _resume_point(output, attrs["config"])
             state = State(X, D, P)
@@ -131,6 +133,17 @@ def _comparable(config_yaml: str) -> dict:
     c.get("output", {}).pop("overwrite", None)
     c.get("output", {}).pop("progress", None)
     return c
+
+
+def _killed_before_first_batch(output: str | Path) -> bool:
+    """Whether ``output`` was created but holds no frame and no checkpoint."""
+    if checkpoint_path(output).exists():
+        return False
+    try:
+        with xr.open_dataset(output, engine="h5netcdf") as ds:
+            return ds.sizes.get("time", 0) == 0
+    except (OSError, ValueError):
+        return False  # not a result of ours: leave it to the refusal below
 
 
 def _resume_point(output: str | Path, config_yaml: str):

@@ -167,3 +167,17 @@ def test_resuming_a_result_without_a_newer_variable_adds_it(tmp_path, monkeypatc
 
 def _without(d: dict) -> dict:
     return {k: v for k, v in d.items() if k != "contact_force"}
+
+
+def test_resuming_a_job_killed_before_its_first_batch_starts_it_afresh(tmp_path):
+    """A job killed while it compiled leaves a result with no frame and no checkpoint;
+    ``resume=true`` runs it from the start instead of refusing."""
+    out = tmp_path / "r.h5"
+    cfg = {**TINY, "output": {"every": 2e-4, "flush_every": 2}}
+    flagsim.simulate(cfg, output=out)
+    with xr.open_dataset(out, engine="h5netcdf") as ds:
+        ds.isel(time=slice(0, 0)).to_netcdf(tmp_path / "empty.h5", engine="h5netcdf")
+    (tmp_path / "empty.h5").replace(out)
+    out.with_suffix(".ckpt.npz").unlink()
+    ds = flagsim.simulate({**cfg, "resume": True}, output=out)
+    assert ds.sizes["time"] == 6 and ds.attrs["complete"] == 1
