@@ -92,10 +92,10 @@ def simulate(
         if Path(output).exists() and config.resume and _killed_before_first_batch(output):
             Path(output).unlink()  # it holds no frame: nothing to resume, start afresh
         if Path(output).exists() and config.resume:
-            step0, X, D, P, h = _resume_point(output, attrs["config"])
+            step0, X, D, P, memory = _resume_point(output, attrs["config"])
             state = State(X, D, P)
-            if hasattr(stepper, "h") and h == h:  # not NaN
-                stepper.h = h
+            if hasattr(stepper, "recall"):
+                stepper.recall(memory)
             resume_from = step0 * dt
         elif Path(output).exists() and not config.output.overwrite:
             raise ConfigError(

@@ -316,3 +316,52 @@ def test_a_tight_bundle_needs_blocks_of_32_nodes():
         low[block] = step_map_eigenvalues(model, X, D, step).real.min()
     assert low[16] < -1.1
     assert low[32] > -1.005
+
+
+def test_a_step_map_past_minus_one_is_caught_and_the_substep_shortened():
+    """Blocks of 16 in Fig. 8's tight bundle (0.316 s) leave the step map at 5 us an
+    eigenvalue of -1.33 (test above): unwatched, the mode grows until a substep moves a point
+    by 2 eps and is rejected; watched, its growing velocity jump halves the substep while the
+    mode is still ~1e-3 eps, and the run goes on without a rejection."""
+    data = np.load(Path(__file__).parent / "data" / "fig8_tight_bundle.npz")
+    cfg = {"scene": {"layout": "ring", "n": 4}, "discretization": {"ds": 0.03, "eps_over_ds": 3.5}}
+    model = Model(build_scene_from(to_config(cfg)), "float32")
+    dt, steps = 5e-6, 60
+    ends = {}
+    for wobble in (np.inf, 1e-3):
+        stepper = LinearlyImplicit(block=16, merge=8, wobble=wobble)
+        state, t = State(data["X"].copy(), data["D"].copy(), np.zeros((0, 3))), float(data["t"])
+        for _ in range(steps):
+            state = stepper(model, state, t, dt)
+            t += dt
+        model.loads(state.X, state.D, t)
+        ends[wobble] = (stepper, np.abs(model.sigma).max())
+    unwatched, watched = ends[np.inf][0], ends[1e-3][0]
+    assert unwatched.rejected > 0
+    assert watched.rejected == 0 and watched.h < dt
+    assert ends[1e-3][1] < 0.15  # shear/stretch strain stays that of the bundle
+
+
+def test_a_checkpoint_keeps_the_shortened_substep_so_a_resume_repeats_the_run(tmp_path):
+    """A run whose substep was halved resumes from its checkpoint (taken on a refresh, as
+    the writer's are) at that substep, with the step watch's memory, to the same state."""
+    from types import SimpleNamespace
+
+    from flagsim.simulation.output import load_checkpoint, save_checkpoint
+
+    model, dt = _model(), 4e-5
+    whole = LinearlyImplicit(max_turn=1e-3)  # the motor turns 25 mrad a step: h halves
+    state = model.initial_state()
+    for i in range(50):
+        state = whole(model, state, i * dt, dt)
+    assert whole.h < dt
+    path = tmp_path / "r.ckpt.npz"
+    save_checkpoint(path, SimpleNamespace(t=50 * dt, step=50, state=state, stepper=whole), 50 * dt)
+    step, X, D, P, memory = load_checkpoint(path)
+    resumed = LinearlyImplicit(max_turn=1e-3)
+    resumed.recall(memory)
+    a, b = state, State(X, D, P)
+    for i in range(step, step + 30):
+        a, b = whole(model, a, i * dt, dt), resumed(model, b, i * dt, dt)
+    assert resumed.h == whole.h
+    np.testing.assert_array_equal(a.X, b.X)

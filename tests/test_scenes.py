@@ -182,3 +182,21 @@ def test_four_ccw_flagella_on_the_ring_come_together():
     mean = pairs.mean(axis=1)
     assert mean[-1] < 0.95 * mean[0]
     assert mean[-1] < mean[len(mean) // 2] - 0.04  # still closing at the end
+
+
+def test_the_cell_list_finds_exactly_the_close_pairs_of_different_flagella():
+    """Against all N^2 distances, on Fig. 8's tight bundle (hundreds of pairs within D_m)
+    and at twice the cell size (6500 pairs)."""
+    from pathlib import Path
+
+    from flagsim.kernels.contact import close_pairs
+
+    X = np.load(Path(__file__).parent / "data" / "fig8_tight_bundle.npz")["X"]
+    owner = np.repeat(np.arange(4), X.shape[0] // 4)
+    for dm in (0.1, 0.2):
+        d = np.linalg.norm(X[:, None] - X[None], axis=-1)
+        i = np.arange(X.shape[0])
+        brute = np.argwhere((d < dm) & (owner[:, None] != owner) & (i[:, None] < i))
+        found = close_pairs(X, owner, dm)
+        assert len(brute) > 20
+        assert sorted(map(tuple, found)) == sorted(map(tuple, brute))

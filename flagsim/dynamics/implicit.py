@@ -17,21 +17,31 @@ much as its own, which is why close blocks of different rods share a cluster: wi
 flagella 0.17 um apart go unstable at 1e-5 s.  The far field and everything slow stay
 explicit, in f.  The step is first order whatever J and M_c are (a W-method), so the
 Jacobian and the sparse LU factorization are reused for ``refresh`` steps, turned with each
-node's triad in between (co-rotation, below), and refreshed early when the substep changes;
-contacts that come in between are added to it by low-rank (Woodbury) updates.
+node's triad in between (co-rotation, below), and refreshed early when the substep changes
+or a triad has turned by ``max_stale_turn`` rad (at the paper's 5e-6 s and 100 Hz, 50
+steps turn 0.16 rad); contacts that come in between are added to it by low-rank (Woodbury)
+updates.
 
 Motor nodes' rows are the identity with their prescribed increment on the right, so the
 motor turns exactly and its neighbours respond to it implicitly; the triads turn by the
 solved rotation vectors (Rodrigues), orthonormal to round-off; a state at rest (f = 0)
 stays exactly at rest.
 
-A substep whose factorization is singular, whose solution is not finite, or which moves a
-point by more than ``max_move`` x eps or turns a triad by more than ``max_turn`` rad (far
-past any physical motion in one step, and past the at most D_m < eps by which a contact
-pushes two points apart; the signature of a diverging step) is rejected: the state is
-kept, the substep halves (down to dt / 2^``max_halvings``, then :class:`BlowupError`) and
-doubles again at each following step, up to dt.  Steps that saturate instead of diverging
-are the blow-up guard's to catch (flagsim.simulation.guard).
+Step control.  A substep whose factorization is singular, whose solution is not finite,
+or which moves a point by more than ``max_move`` x eps or turns a triad by more than
+``max_turn`` rad (far past any physical motion in one step, and past the at most D_m < eps
+by which a contact pushes two points apart; the signature of a diverging step) is
+rejected: the state is kept and the substep halves.  Before that, a step map gone unstable
+shows as a sawtooth in time: the point velocities zigzag from substep to substep, the
+zigzag growing geometrically (:meth:`LinearlyImplicit._watch`); once it has grown
+``wobble_steps`` in a row the substep halves too, the step kept (the mode is still ~1e-3
+eps).  Which substeps are stable is found this way, not predicted: it depends on how the
+flagella touch, and not even monotonically on h (Fig. 8's ring zigzags at 2.5e-6 s as its
+flagella first touch, 0.151 s, and not at 5e-6 s; in the tight bundle at 0.25 s, the other
+way round).  A shortened substep is held for ``hold`` substeps, then doubles, up to dt;
+below dt / 2^``max_halvings`` the run stops (:class:`BlowupError`).
+Steps that saturate instead of diverging are the blow-up guard's to catch
+(flagsim.simulation.guard).
 """
 
 from __future__ import annotations
@@ -125,6 +135,10 @@ class LinearlyImplicit:
         max_move: float = 2.0,
         max_turn: float = 1.0,
         max_halvings: int = 10,
+        max_stale_turn: float = 0.2,
+        wobble: float = 1e-3,
+        wobble_steps: int = 8,
+        hold: int = 1000,
     ):
         self.block = block
         self.refresh = refresh
@@ -134,7 +148,16 @@ class LinearlyImplicit:
         self.max_move = max_move
         self.max_turn = max_turn
         self.max_halvings = max_halvings
+        self.max_stale_turn = max_stale_turn
+        self.wobble = wobble
+        self.wobble_steps = wobble_steps
+        self.hold = hold
         self.h = math.inf
+        self._held_for = 0  # accepted substeps at a shortened h
+        self._rate = None  # the last substep's point velocities (N, 3), um/s
+        self._change = None  # their change from the substep before, um/s
+        self._wobble = 0.0  # its velocity jump, in eps (see _watch)
+        self._growing = 0  # substeps the jump has grown in a row
         self.accepted = 0
         self.rejected = 0
         self.factorizations = 0
@@ -172,10 +195,14 @@ class LinearlyImplicit:
             sc.fluid.viscosity,
         )
         n = 6 * sc.n_nodes
-        # A's CSR arrays are A^T's CSC ones: factor A^T and solve with trans="T"
-        At = sp.csc_matrix((data, indices, indptr), shape=(n, n))
+        # A's CSR arrays are A^T's CSC ones: factor A^T and solve with trans="T".  In float32
+        # (precision=float32) the factorization is 2x faster and each solve too (Fig. 8's
+        # tight bundle: 0.18 s and 3.7 ms against 0.37 s and 7.6 ms), the solution within
+        # 3e-6 of float64's: the step's own error is of the Jacobian it holds, far larger.
+        At = sp.csc_matrix((data.astype(model.precision), indices, indptr), shape=(n, n))
         self.factorizations += 1
         self._h_factored = h
+        self._precision = model.precision
         self._covered = np.zeros(sc.n_nodes, dtype=bool)
         self._covered[model.pairs.ravel()] = True
         self._D_factored = state.D.copy()
@@ -191,8 +218,16 @@ class LinearlyImplicit:
         except RuntimeError:  # exactly singular
             self._lu = None
 
-    def _stale(self, model: Model, h: float, scheduled: bool) -> bool:
-        return self._lu is None or scheduled or h != self._h_factored
+    def _stale(self, state: State, h: float, scheduled: bool) -> bool:
+        """Whether to refactor: on schedule, when h changes, or once a triad has turned by
+        ``max_stale_turn`` since the factorization.  Co-rotation turns each node's block with
+        its triad, not the couplings between nodes, which go stale as the rod turns: a
+        coarse rod at 100 steps a motor turn, refactored every 50 steps (half a turn), ends
+        3x farther from Euler than one refactored every 25 (tests/test_implicit.py)."""
+        if self._lu is None or scheduled or h != self._h_factored:
+            return True
+        cos = (np.einsum("nij,nij->n", state.D, self._D_factored) - 1.0) / 2.0
+        return cos.min(initial=1.0) < math.cos(self.max_stale_turn)
 
     def _cover(self, model: Model, state: State, h: float, new: np.ndarray) -> None:
         """Add the normal stiffness of the contact pairs ``new`` (P, 2) that came since the
@@ -247,13 +282,13 @@ class LinearlyImplicit:
     def _apply_inverse(self, D: np.ndarray, ref: np.ndarray, b: np.ndarray) -> np.ndarray:
         """(R (I - h M_c J)_factored^-1 R^T) b for b (6N,), R each node's turn since then."""
         local = corotate(D, ref, b.reshape(-1, 6), True)
-        x = self._lu.solve(local.ravel(), trans="T")
-        return corotate(D, ref, x.reshape(-1, 6), False).ravel()
+        x = self._lu.solve(local.ravel().astype(self._precision), trans="T")
+        return corotate(D, ref, x.reshape(-1, 6).astype(np.float64), False).ravel()
 
     def _solve(self, model: Model, state: State, t: float, h: float, scheduled: bool):
         """Increments (N, 6) and tracer velocities of one substep, or None if it fails."""
         V, W, U = model.rates(state, t)
-        if self._stale(model, h, scheduled):
+        if self._stale(state, h, scheduled):
             self._factor(model, state, h)
         elif model.pairs.shape[0]:
             new = new_pairs(model.pairs, self._pairs_factored, model.scene.n_nodes)
@@ -287,6 +322,61 @@ class LinearlyImplicit:
         turn = np.sqrt((dq[:, 3:] ** 2).sum(axis=1)).max(initial=0.0)
         return move <= self.max_move and turn <= self.max_turn
 
+    def memory(self) -> dict[str, np.ndarray]:
+        """What a checkpoint keeps so that a resumed run repeats this one (the factorization
+        is not kept: checkpoints fall on refreshes)."""
+        m = {
+            "h": np.float64(self.h),
+            "held_for": np.int64(self._held_for),
+            "wobble": np.float64(self._wobble),
+            "growing": np.int64(self._growing),
+        }
+        for key in ("rate", "change"):
+            if getattr(self, f"_{key}") is not None:
+                m[key] = getattr(self, f"_{key}")
+        return m
+
+    def recall(self, memory: dict[str, np.ndarray]) -> None:
+        """Take up :meth:`memory` from a checkpoint."""
+        self.h = float(memory.get("h", math.inf))
+        self._held_for = int(memory.get("held_for", 0))
+        self._wobble = float(memory.get("wobble", 0.0))
+        self._growing = int(memory.get("growing", 0))
+        self._rate = memory.get("rate")
+        self._change = memory.get("change")
+
+    def _watch(self, dq: np.ndarray, h: float, eps: float) -> bool:
+        """Whether the step map has a mode past -1 at h: True once the point velocities
+        have zigzagged in time, growing, ``wobble_steps`` substeps in a row.  The jump
+        between substeps, 0.5 h max |v_n - v_n-1| / eps (h^2 y''/2, the local error of a
+        first-order step), must pass ``wobble``, grow, and reverse direction at its node.
+        A smooth solution's jump is ~1e-5 (a refresh or a new contact: < 1e-2, gone the
+        next substep; a transient grows it without reversing); the mode of eigenvalue -1.16
+        that blocks of 32 meet at 2.5e-6 s as Fig. 8's flagella first touch (0.151 s)
+        reverses every substep and grows 16 % a substep.
+        """
+        rate = dq[:, :3] / h
+        if self._rate is not None and self._rate.shape == rate.shape:
+            change = rate - self._rate
+            size = np.sqrt((change**2).sum(axis=1))
+            k = int(size.argmax())
+            jump = 0.5 * h * size[k] / eps
+            reversed_ = self._change is not None and change[k] @ self._change[k] < 0
+            grew = jump > self.wobble and jump > self._wobble and reversed_
+            self._growing = self._growing + 1 if grew else 0
+            self._wobble, self._change = jump, change
+        self._rate = rate
+        return self._growing >= self.wobble_steps
+
+    def _shorten(self, h: float, t: float, dt: float) -> None:
+        self.h, self._held_for, self._growing = h / 2, 0, 0
+        if self.h < dt / 2**self.max_halvings:
+            raise BlowupError(
+                f"the implicit step failed at t = {t:.6g} s even at a substep of "
+                f"{h:.3g} s (dt / 2^{self.max_halvings}): the rods are folding or "
+                "blowing up there; check the scene, or lower solver.dt"
+            )
+
     def __call__(self, model: Model, state: State, t: float, dt: float) -> State:
         if self._scene is not model.scene:
             self._prepare(model)
@@ -294,25 +384,27 @@ class LinearlyImplicit:
         # Refreshes fall on whole multiples of `refresh` steps (and on events), so a run
         # resumed from a checkpoint on such a multiple factors where the uninterrupted run did.
         scheduled = round(t / dt) % self.refresh == 0
-        self.h = min(dt, 2 * self.h)  # after a rejection, try a longer substep at each step
+        self.h = min(self.h, dt)
         while t < t_end - 1e-9 * dt:
-            h = min(self.h, t_end - t)
+            # the last substep lands on t_end; one that rounding alone makes shorter than
+            # h would refactor the matrix for nothing
+            h = self.h if t + self.h < t_end + 1e-9 * dt else t_end - t
             dq, U = self._solve(model, state, t, h, scheduled)
             scheduled = False
             if dq is None:
                 self.rejected += 1
                 self._lu = None
-                self.h = h / 2
-                if self.h < dt / 2**self.max_halvings:
-                    raise BlowupError(
-                        f"the implicit step failed at t = {t:.6g} s even at a substep of "
-                        f"{h:.3g} s (dt / 2^{self.max_halvings}): the rods are folding or "
-                        "blowing up there; check the scene, or lower solver.dt"
-                    )
+                self._shorten(h, t, dt)
                 continue
+            if self._watch(dq, h, model.scene.eps):
+                self._shorten(h, t, dt)  # the mode is still small: keep this substep
             state = _moved(model, state, dq, h, U, t + h)
             t += h
             self.accepted += 1
+            if self.h < dt:
+                self._held_for += 1
+                if self._held_for >= self.hold:
+                    self.h, self._held_for = 2 * self.h, 0
         return state
 
 

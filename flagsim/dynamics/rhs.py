@@ -79,12 +79,14 @@ class Model:
     """The right-hand side of the rod-fluid system for one scene, with its work buffers.
 
     ``precision`` is that of the regularized Stokes sums ("float64" or "float32": about twice
-    the pairs/s, relative velocity error ~1e-6); the state and the rod mechanics are float64.
+    the pairs/s, relative velocity error ~1e-6), and of the implicit stepper's factorization;
+    the state and the rod mechanics are float64.
     """
 
     def __init__(self, scene: Scene, precision: str = "float64"):
         self.scene = scene
-        self._dtype = np.dtype(precision)
+        self.precision = np.dtype(precision)
+        self._dtype = self.precision
         n, nseg = scene.n_nodes, scene.seg.size
         self.g = np.zeros((n, 3))
         self.m = np.zeros((n, 3))

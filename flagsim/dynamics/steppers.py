@@ -63,10 +63,11 @@ class Adaptive:
     0.9 (tolerance/error)^(1/2), within [0.2, 2].  Past the explicit stability limit the
     error estimate grows step by step, so the controller also finds that limit by itself.
 
-    ``h`` (s) is the substep the next call starts with; it is saved in checkpoints so that a
-    resumed run repeats the uninterrupted one.  A substep pushed below 1e-4 of the first one
-    stops the run (:class:`BlowupError`) rather than crawl.  ``accepted`` and ``rejected``
-    count the substeps since this process started (a resumed run counts afresh).
+    ``h`` (s) is the substep the next call starts with; it is saved in checkpoints
+    (:meth:`memory`) so that a resumed run repeats the uninterrupted one.  A substep pushed
+    below 1e-4 of the first one stops the run (:class:`BlowupError`) rather than crawl.
+    ``accepted`` and ``rejected`` count the substeps since this process started (a resumed
+    run counts afresh).
     """
 
     def __init__(self, tolerance: float, first_step: float, eps: float):
@@ -76,6 +77,15 @@ class Adaptive:
         self.eps = eps
         self.accepted = 0
         self.rejected = 0
+
+    def memory(self) -> dict[str, np.ndarray]:
+        """What a checkpoint keeps so that a resumed run repeats this one."""
+        return {"h": np.float64(self.h)}
+
+    def recall(self, memory: dict[str, np.ndarray]) -> None:
+        """Take up :meth:`memory` from a checkpoint."""
+        if "h" in memory:
+            self.h = float(memory["h"])
 
     def _error(self, a: State, b: State) -> float:
         dx = np.abs(a.X - b.X).max(initial=0.0)

@@ -2,8 +2,9 @@
 
 A point pair closer than D_m pushes apart with force density C_s (1 - d/D_m) along the line
 joining them.  Pairs are found with a cell list of cell size D_m (:func:`close_pairs`):
-points are sorted by cell key and each point scans the 27 cells around its own, so the cost
-is O(N log N), not O(N^2), and memory does not depend on how spread out the scene is.
+points are sorted by cell key and each point scans the 27 cells around its own (nine
+searches: three cells along z are consecutive keys), so the cost is O(N log N), not O(N^2),
+and memory does not depend on how spread out the scene is.
 """
 
 from __future__ import annotations
@@ -74,30 +75,28 @@ def close_pairs(X, owner, dm):  # pragma: no cover - compiled
                 cy = cell[i, 1] + ay
                 if cy < 0 or cy >= dims[1]:
                     continue
-                for az in range(-1, 2):
-                    cz = cell[i, 2] + az
-                    if cz < 0 or cz >= dims[2]:
+                # the three cells along z are consecutive keys: one search finds them all
+                column = (cx * dims[1] + cy) * dims[2]
+                k_last = column + min(cell[i, 2] + 1, dims[2] - 1)
+                p = np.searchsorted(sorted_key, column + max(cell[i, 2] - 1, 0))
+                while p < n and sorted_key[p] <= k_last:
+                    j = order[p]
+                    p += 1
+                    if j <= i or owner[j] == owner[i]:
                         continue
-                    k = (cx * dims[1] + cy) * dims[2] + cz
-                    p = np.searchsorted(sorted_key, k)
-                    while p < n and sorted_key[p] == k:
-                        j = order[p]
-                        p += 1
-                        if j <= i or owner[j] == owner[i]:
-                            continue
-                        dx = X[i, 0] - X[j, 0]
-                        dy = X[i, 1] - X[j, 1]
-                        dz = X[i, 2] - X[j, 2]
-                        d2 = dx * dx + dy * dy + dz * dz
-                        if d2 >= dm * dm or d2 == 0.0:
-                            continue
-                        if count == pairs.shape[0]:
-                            grown = np.empty((2 * count, 2), dtype=np.int64)
-                            grown[:count] = pairs
-                            pairs = grown
-                        pairs[count, 0] = i
-                        pairs[count, 1] = j
-                        count += 1
+                    dx = X[i, 0] - X[j, 0]
+                    dy = X[i, 1] - X[j, 1]
+                    dz = X[i, 2] - X[j, 2]
+                    d2 = dx * dx + dy * dy + dz * dz
+                    if d2 >= dm * dm or d2 == 0.0:
+                        continue
+                    if count == pairs.shape[0]:
+                        grown = np.empty((2 * count, 2), dtype=np.int64)
+                        grown[:count] = pairs
+                        pairs = grown
+                    pairs[count, 0] = i
+                    pairs[count, 1] = j
+                    count += 1
     return pairs[:count]
 
 

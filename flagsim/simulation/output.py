@@ -162,21 +162,26 @@ def _create_variable(f, name: str, dims: tuple, dtype: str, vattrs: dict, sizes:
 
 
 def save_checkpoint(path: Path, sim, t_frame: float) -> None:
-    """The state at the last written frame (written atomically: a kill leaves the old one)."""
+    """The state at the last written frame (written atomically: a kill leaves the old one),
+    with what the stepper remembers between steps (its ``memory()``: an adaptive stepper's
+    next substep, say), so that a resumed run repeats the uninterrupted one."""
     if t_frame != sim.t:
         return  # the state in hand is not the frame's: keep the previous checkpoint
     tmp = path.with_suffix(".tmp.npz")
     st = sim.state
-    # an adaptive stepper's next substep (NaN for fixed steps), so a resume repeats the run
-    h = getattr(sim.stepper, "h", np.nan)
-    np.savez(tmp, step=sim.step, X=st.X, D=st.D, P=st.P, h=h)
+    memory = sim.stepper.memory() if hasattr(sim.stepper, "memory") else {}
+    stepper = {f"stepper_{k}": v for k, v in memory.items()}
+    np.savez(tmp, step=sim.step, X=st.X, D=st.D, P=st.P, **stepper)
     tmp.replace(path)
 
 
 def load_checkpoint(path: Path):
-    """(step, X, D, P, h) saved by :func:`save_checkpoint`."""
+    """(step, X, D, P, stepper memory) saved by :func:`save_checkpoint`."""
     with np.load(path) as z:
-        return int(z["step"]), z["X"], z["D"], z["P"], float(z["h"])
+        memory = {k.removeprefix("stepper_"): z[k] for k in z.files if k.startswith("stepper_")}
+        if "h" in z.files and np.isfinite(z["h"]):  # written before steppers had a memory
+            memory["h"] = z["h"]
+        return int(z["step"]), z["X"], z["D"], z["P"], memory
 
 
 def run_status(sim) -> dict:
