@@ -77,7 +77,7 @@ def main(argv: list[str] | None = None) -> None:
     args = p.parse_args(argv)
     print(
         "| case | run | dt_s | wall_s | max_tip_error_um | flux_um3_s | flux_error | "
-        "rejected | factorizations |\n|---|---|---|---|---|---|---|---|---|"
+        "rejected | factorizations | stopped |\n|---|---|---|---|---|---|---|---|---|---|"
     )
     for case in args.cases:
         jobs = {name: run(args.out, case, name) for name in [next(iter(RUNS)), *args.runs]}

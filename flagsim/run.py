@@ -132,7 +132,14 @@ def _comparable(config_yaml: str) -> dict:
         c.pop(key, None)
     c.get("output", {}).pop("overwrite", None)
     c.get("output", {}).pop("progress", None)
+    solver = c.get("solver", {})
+    for key, integrator in _READ_ONLY_BY.items():
+        if solver.get("integrator") != integrator:
+            solver.pop(key, None)  # a default that changed since cannot change the run
     return c
+
+
+_READ_ONLY_BY = {"block": "implicit", "refresh": "implicit", "tolerance": "adaptive"}
 
 
 def _killed_before_first_batch(output: str | Path) -> bool:

@@ -248,6 +248,30 @@ def test_the_step_map_tells_a_stable_block_from_an_unstable_one(tmp_path):
     assert rows["euler"] < 1.01
 
 
+def test_step_convergence_shows_the_first_order_of_a_runs_stepper(tmp_path):
+    """`flagsim-bench step-convergence` from a run's checkpoint (a coarse rod, 3x to 11x
+    Euler's limit): the tip gap to the finest step shrinks ~3x from 4 dt to 2 dt against
+    dt, as a first-order step's does."""
+    import subprocess
+    import sys
+
+    from flagsim.cli.bench import bench_step_convergence
+
+    args = ["discretization.ds=0.1", "flagellum.filament.length=2.94", "t_end=1e-3"]
+    subprocess.run(
+        [sys.executable, "-m", "flagsim.cli.main", *args, f"hydra.run.dir={tmp_path}"],
+        check=True,
+        capture_output=True,
+        timeout=300,
+    )
+    rows = bench_step_convergence(str(tmp_path), None, 4e-3, [4e-5, 2e-5, 1e-5], 1e-3)
+    gap = {r["dt_s"]: np.array(r["tip_vs_finest_um"].split(), float) for r in rows}
+    assert all(r["rejected"] == 0 and r["t0_s"] == pytest.approx(1e-3) for r in rows)
+    assert gap[1e-5].shape == (4,) and (gap[1e-5] == 0).all()
+    # at each of the 4 output times (measured: 2.3 to 2.9)
+    np.testing.assert_allclose(gap[4e-5] / gap[2e-5], 3.0, rtol=0.35)
+
+
 def test_flagella_crossing_near_the_central_one_need_clusters_of_128_nodes():
     """Fig. 12 at t = 0.1237 s (a state of the run with clusters of at most 4 blocks, which
     stopped 0.4 ms later, strain 1.18): the outer flagella pass within a blob of the central
@@ -365,3 +389,25 @@ def test_a_checkpoint_keeps_the_shortened_substep_so_a_resume_repeats_the_run(tm
         a, b = whole(model, a, i * dt, dt), resumed(model, b, i * dt, dt)
     assert resumed.h == whole.h
     np.testing.assert_array_equal(a.X, b.X)
+
+
+def test_through_a_tight_bundle_the_default_stepper_converges_as_the_step_shrinks():
+    """Fig. 8's tight bundle (0.316 s, hundreds of point pairs within D_m): 0.5 ms at 5, 2.5
+    and 1.25 us with the default stepper, step control on.  The gap to the finest run
+    shrinks at least as the step (first order: 3x from 5 to 2.5 us; measured 4.4x, 0.0018 um
+    at 5 us).  Over 20 ms from the 0.245 s state of the run that blew up before step control,
+    5 us stays within 0.012 um of 1.25 us (docs/accuracy.md, flagsim-bench step-convergence)."""
+    data = np.load(Path(__file__).parent / "data" / "fig8_tight_bundle.npz")
+    cfg = {"scene": {"layout": "ring", "n": 4}, "discretization": {"ds": 0.03, "eps_over_ds": 3.5}}
+    model = Model(build_scene_from(to_config(cfg)), "float32")
+    ends = {}
+    for dt in (5e-6, 2.5e-6, 1.25e-6):
+        stepper = LinearlyImplicit()
+        state, t0 = State(data["X"].copy(), data["D"].copy(), np.zeros((0, 3))), float(data["t"])
+        for i in range(round(5e-4 / dt)):
+            state = stepper(model, state, t0 + i * dt, dt)
+        assert stepper.rejected == 0
+        ends[dt] = state.X
+    gap = {dt: np.abs(ends[dt] - ends[1.25e-6]).max() for dt in (5e-6, 2.5e-6)}
+    assert gap[5e-6] < 0.01  # um
+    assert gap[5e-6] > 2.0 * gap[2.5e-6]

@@ -181,3 +181,18 @@ def test_resuming_a_job_killed_before_its_first_batch_starts_it_afresh(tmp_path)
     out.with_suffix(".ckpt.npz").unlink()
     ds = flagsim.simulate({**cfg, "resume": True}, output=out)
     assert ds.sizes["time"] == 6 and ds.attrs["complete"] == 1
+
+
+def test_resume_ignores_the_keys_of_other_integrators(tmp_path):
+    """An Euler run resumes whatever ``solver.block`` now says (only the implicit stepper
+    reads it; its default changed from 8 to 32), while an implicit run's block must match."""
+    out = tmp_path / "r.h5"
+    cfg = {**TINY, "output": {"every": 2e-4}}
+    flagsim.simulate({**cfg, "solver": {**TINY["solver"], "block": 8}}, output=out)
+    ds = flagsim.simulate({**cfg, "t_end": 2e-3, "resume": True}, output=out)
+    assert ds.attrs["complete"] == 1 and ds.sizes["time"] == 11
+    implicit = {**cfg, "solver": {"integrator": "implicit", "dt": 2e-5, "block": 8}}
+    flagsim.simulate(implicit, output=tmp_path / "i.h5")
+    with pytest.raises(ConfigError, match=r"solver\.block = 8 there, 16 now"):
+        again = {**implicit, "solver": {**implicit["solver"], "block": 16}}
+        flagsim.simulate({**again, "t_end": 2e-3, "resume": True}, output=tmp_path / "i.h5")

@@ -356,26 +356,33 @@ def implicit_step_map(model, X: np.ndarray, D: np.ndarray, t: float, dt: float, 
     return step
 
 
-def bench_step_map(run: str, state_path: str | None, dt: float, blocks: list[int]) -> list[dict]:
-    """The largest eigenvalues of the step map of a run's scene at a state
-    (:func:`step_map_eigenvalues`): forward Euler at 1e-7 s and the implicit stepper at
-    ``dt`` per block size.  ``run`` is a job directory (its .hydra/config.yaml); the state is
-    its checkpoint or ``state_path`` (an .npz with X, D, t).  Float64 sums (float32 would be
-    noise in the differences)."""
+def _run_state(run: str, state_path: str | None, precision: str | None):
+    """(config, model, X, D, t) of a job directory (its .hydra/config.yaml) at its
+    checkpoint or at ``state_path`` (an .npz with X, D, t); the sums in ``precision``
+    (None: the run's)."""
     from omegaconf import OmegaConf
 
     from flagsim.config.build import build_scene_from, to_config
     from flagsim.dynamics.rhs import Model
-    from flagsim.dynamics.steppers import euler
     from flagsim.run import checkpoint_path
 
     cfg = OmegaConf.to_container(OmegaConf.load(f"{run}/.hydra/config.yaml"), resolve=True)
     cfg.pop("hydra", None)
     config = to_config(cfg)
-    model = Model(build_scene_from(config), "float64")
+    model = Model(build_scene_from(config), precision or config.solver.precision)
     data = np.load(state_path or checkpoint_path(f"{run}/result.h5"))
     t = float(data["t"]) if "t" in data.files else int(data["step"]) * config.solver.dt
-    X, D = data["X"], data["D"]
+    return config, model, data["X"], data["D"], t
+
+
+def bench_step_map(run: str, state_path: str | None, dt: float, blocks: list[int]) -> list[dict]:
+    """The largest eigenvalues of the step map of a run's scene at a state
+    (:func:`step_map_eigenvalues`): forward Euler at 1e-7 s and the implicit stepper at
+    ``dt`` per block size, at a run's state (:func:`_run_state`).  Float64 sums (float32
+    would be noise in the differences)."""
+    from flagsim.dynamics.steppers import euler
+
+    _, model, X, D, t = _run_state(run, state_path, "float64")
     model.loads(X, D, t)
     pairs = model.contact_pairs
     cases = [("euler", 1e-7, lambda y: euler(model, y, t, 1e-7))]
@@ -395,6 +402,46 @@ def bench_step_map(run: str, state_path: str | None, dt: float, blocks: list[int
                 "eigenvalues": " ".join(f"{z.real:.3g}{z.imag:+.2g}j" for z in ev),
             }
         )
+    return rows
+
+
+def bench_step_convergence(
+    run: str, state_path: str | None, span: float, dts: list[float], every: float
+) -> list[dict]:
+    """The run's stepper (its solver config, step control on) from a run's state
+    (:func:`_run_state`) for ``span`` s at each step of ``dts``: every flagellum's tip
+    against the smallest step's at each output time (``every`` s), and what each cost."""
+    from flagsim.dynamics.integrators import make_stepper
+    from flagsim.dynamics.rhs import State
+
+    finest = min(dts)
+    tips, rows = {}, []
+    for dt in sorted(dts, reverse=True):
+        config, model, X, D, t0 = _run_state(run, state_path, None)
+        solver = config.solver
+        stepper = make_stepper(
+            solver.integrator, model.scene.eps, solver.tolerance, dt, solver.block, solver.refresh
+        )
+        state, per = State(X.copy(), D.copy(), np.zeros((0, 3))), round(every / dt)
+        ends = model.scene.offsets[1:] - 1
+        tips[dt], start = [], time.perf_counter()
+        for i in range(round(span / dt)):
+            state = stepper(model, state, t0 + i * dt, dt)
+            if (i + 1) % per == 0:
+                tips[dt].append(state.X[ends].copy())
+        rows.append(
+            {
+                "t0_s": t0,
+                "dt_s": dt,
+                "substeps": getattr(stepper, "accepted", round(span / dt)),
+                "rejected": getattr(stepper, "rejected", 0),
+                "factorizations": getattr(stepper, "factorizations", 0),
+                "wall_s": round(time.perf_counter() - start, 1),
+            }
+        )
+    for row in rows:
+        gap = np.linalg.norm(np.array(tips[row["dt_s"]]) - np.array(tips[finest]), axis=-1)
+        row["tip_vs_finest_um"] = " ".join(f"{g:.3g}" for g in gap.max(axis=-1))
     return rows
 
 
@@ -676,6 +723,14 @@ def main(argv: list[str] | None = None) -> None:
     sm.add_argument("--state", help="an .npz with X, D, t (default: the run's checkpoint)")
     sm.add_argument("--dt", type=float, default=5e-6, help="the implicit stepper's step, s")
     sm.add_argument("--blocks", type=int, nargs="+", default=[8, 16])
+    sc = sub.add_parser(
+        "step-convergence", help="a run's stepper at several steps from a state: tip gaps"
+    )
+    sc.add_argument("run", help="a job directory (its .hydra/config.yaml gives the scene)")
+    sc.add_argument("--state", help="an .npz with X, D, t (default: the run's checkpoint)")
+    sc.add_argument("--span", type=float, default=0.02, help="simulated time, s")
+    sc.add_argument("--dts", type=float, nargs="+", default=[5e-6, 2.5e-6, 1.25e-6])
+    sc.add_argument("--every", type=float, default=5e-3, help="output interval, s")
     sub.add_parser("integrators", help="error against cost of Euler and Heun")
     sub.add_parser("peak", help="scalar FMA throughput (to infer the clock and FLOP peak)")
     args = p.parse_args(argv)
@@ -699,6 +754,9 @@ def main(argv: list[str] | None = None) -> None:
             plot_stability(rows, args.plot)
     elif args.what == "step-map":
         print(_table(bench_step_map(args.run, args.state, args.dt, args.blocks)))
+    elif args.what == "step-convergence":
+        rows = bench_step_convergence(args.run, args.state, args.span, args.dts, args.every)
+        print(_table(rows))
     elif args.what == "split":
         print(_table(bench_split(args.ds)))
     elif args.what == "integrators":
