@@ -33,6 +33,7 @@ RUNS = {  # name: overrides; the first is the reference
     "euler_1e-7": ["solver=euler"],
     "implicit_5e-6": [],
     "implicit_1e-5": ["solver.dt=1e-5"],
+    "implicit_refresh100": ["solver.refresh=100"],
     "implicit_block8": ["solver.block=8"],
     "implicit_block16": ["solver.block=16"],
     "quick_1e-5": ["resolution=quick"],

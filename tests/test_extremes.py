@@ -1,9 +1,11 @@
 """At the extremes a run either gives sensible output or stops with a clear error."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
+from omegaconf import OmegaConf
 
 import flagsim
 from flagsim.analysis.metrics import hook_angle_deg
@@ -135,3 +137,43 @@ def test_a_long_soft_hook_buckles_past_greenhills_torque():
     assert soft < torque[0.1]
     assert torque[0.025] < 1.2 * soft
     assert hook_angle_deg(long_hooks[0.025]).max() > 20.0
+
+
+CONTACT_STATES = sorted(
+    (Path(__file__).parent / "data").glob("quick_contact_*.npz"), key=lambda p: p.name
+)
+
+
+@pytest.mark.parametrize("path", CONTACT_STATES, ids=[p.stem for p in CONTACT_STATES])
+def test_every_multi_flagella_experiment_runs_through_first_contact_at_quick(path):
+    """Each experiment with several flagella, at `resolution=quick`, from 3 ms before its
+    first contact (states made by experiments/contact_states.py, which also ran each one
+    past contact) to 2 ms after it: no rejected substep, the contact recorded,
+    strains those of a rod (issue 11: the former quick preset blew up at first contact)."""
+    from hydra import compose, initialize_config_dir
+
+    from flagsim.cli.main import CONF
+    from flagsim.config.build import build_scene_from, to_config
+    from flagsim.config.schema import register
+    from flagsim.dynamics.integrators import make_stepper
+    from flagsim.dynamics.rhs import Model, State
+
+    data = np.load(path)
+    register()
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        overrides = [*data["overrides"].tolist(), "resolution=quick", "tracers.count=0"]
+        cfg = to_config(OmegaConf.to_container(compose("config", overrides), resolve=True))
+    scene, solver = build_scene_from(cfg), cfg.solver
+    model = Model(scene, solver.precision)
+    stepper = make_stepper(
+        solver.integrator, scene.eps, solver.tolerance, solver.dt, solver.block, solver.refresh
+    )
+    state, t, dt = State(data["X"], data["D"], np.zeros((0, 3))), float(data["t"]), solver.dt
+    touched = 0
+    for _ in range(round((float(data["t_contact"]) + 2e-3 - t) / dt)):
+        state = stepper(model, state, t, dt)
+        t += dt
+        touched = max(touched, model.contact_pairs)
+        assert np.abs(model.sigma).max() < solver.max_strain
+    assert touched > 0 and stepper.rejected == 0
+    assert np.isfinite(state.X).all()

@@ -356,17 +356,20 @@ def implicit_step_map(model, X: np.ndarray, D: np.ndarray, t: float, dt: float, 
     return step
 
 
-def _run_state(run: str, state_path: str | None, precision: str | None):
-    """(config, model, X, D, t) of a job directory (its .hydra/config.yaml) at its
-    checkpoint or at ``state_path`` (an .npz with X, D, t); the sums in ``precision``
-    (None: the run's)."""
+def _run_state(run: str, state_path: str | None, precision: str | None, overrides: list[str] = ()):
+    """(config, model, X, D, t) of a job directory (its .hydra/config.yaml, with dotlist
+    ``overrides`` such as ``solver.refresh=100``) at its checkpoint or at ``state_path``
+    (an .npz with X, D, t); the sums in ``precision`` (None: the run's)."""
     from omegaconf import OmegaConf
 
     from flagsim.config.build import build_scene_from, to_config
     from flagsim.dynamics.rhs import Model
     from flagsim.run import checkpoint_path
 
-    cfg = OmegaConf.to_container(OmegaConf.load(f"{run}/.hydra/config.yaml"), resolve=True)
+    stored = OmegaConf.load(f"{run}/.hydra/config.yaml")
+    cfg = OmegaConf.to_container(
+        OmegaConf.merge(stored, OmegaConf.from_dotlist(list(overrides))), resolve=True
+    )
     cfg.pop("hydra", None)
     config = to_config(cfg)
     model = Model(build_scene_from(config), precision or config.solver.precision)
@@ -406,18 +409,24 @@ def bench_step_map(run: str, state_path: str | None, dt: float, blocks: list[int
 
 
 def bench_step_convergence(
-    run: str, state_path: str | None, span: float, dts: list[float], every: float
+    run: str,
+    state_path: str | None,
+    span: float,
+    dts: list[float],
+    every: float,
+    overrides: list[str] = (),
 ) -> list[dict]:
-    """The run's stepper (its solver config, step control on) from a run's state
-    (:func:`_run_state`) for ``span`` s at each step of ``dts``: every flagellum's tip
-    against the smallest step's at each output time (``every`` s), and what each cost."""
+    """The run's stepper (its solver config with ``overrides``, step control on) from a
+    run's state (:func:`_run_state`) for ``span`` s at each step of ``dts``: every
+    flagellum's tip against the smallest step's at each output time (``every`` s), and what
+    each cost."""
     from flagsim.dynamics.integrators import make_stepper
     from flagsim.dynamics.rhs import State
 
     finest = min(dts)
     tips, rows = {}, []
     for dt in sorted(dts, reverse=True):
-        config, model, X, D, t0 = _run_state(run, state_path, None)
+        config, model, X, D, t0 = _run_state(run, state_path, None, overrides)
         solver = config.solver
         stepper = make_stepper(
             solver.integrator, model.scene.eps, solver.tolerance, dt, solver.block, solver.refresh
@@ -731,6 +740,7 @@ def main(argv: list[str] | None = None) -> None:
     sc.add_argument("--span", type=float, default=0.02, help="simulated time, s")
     sc.add_argument("--dts", type=float, nargs="+", default=[5e-6, 2.5e-6, 1.25e-6])
     sc.add_argument("--every", type=float, default=5e-3, help="output interval, s")
+    sc.add_argument("overrides", nargs="*", help="config changes, e.g. solver.refresh=100")
     sub.add_parser("integrators", help="error against cost of Euler and Heun")
     sub.add_parser("peak", help="scalar FMA throughput (to infer the clock and FLOP peak)")
     args = p.parse_args(argv)
@@ -755,7 +765,9 @@ def main(argv: list[str] | None = None) -> None:
     elif args.what == "step-map":
         print(_table(bench_step_map(args.run, args.state, args.dt, args.blocks)))
     elif args.what == "step-convergence":
-        rows = bench_step_convergence(args.run, args.state, args.span, args.dts, args.every)
+        rows = bench_step_convergence(
+            args.run, args.state, args.span, args.dts, args.every, args.overrides
+        )
         print(_table(rows))
     elif args.what == "split":
         print(_table(bench_split(args.ds)))

@@ -18,8 +18,8 @@ flagella 0.17 um apart go unstable at 1e-5 s.  The far field and everything slow
 explicit, in f.  The step is first order whatever J and M_c are (a W-method), so the
 Jacobian and the sparse LU factorization are reused for ``refresh`` steps, turned with each
 node's triad in between (co-rotation, below), and refreshed early when the substep changes
-or a triad has turned by ``max_stale_turn`` rad (at the paper's 5e-6 s and 100 Hz, 50
-steps turn 0.16 rad); contacts that come in between are added to it by low-rank (Woodbury)
+or a triad has turned by ``max_stale_turn`` rad (at the paper's 5e-6 s and 100 Hz, 100
+steps turn 0.31 rad); contacts that come in between are added to it by low-rank (Woodbury)
 updates.
 
 Motor nodes' rows are the identity with their prescribed increment on the right, so the
@@ -135,7 +135,7 @@ class LinearlyImplicit:
         max_move: float = 2.0,
         max_turn: float = 1.0,
         max_halvings: int = 10,
-        max_stale_turn: float = 0.2,
+        max_stale_turn: float = 0.5,
         wobble: float = 1e-3,
         wobble_steps: int = 8,
         hold: int = 1000,
@@ -223,7 +223,8 @@ class LinearlyImplicit:
         ``max_stale_turn`` since the factorization.  Co-rotation turns each node's block with
         its triad, not the couplings between nodes, which go stale as the rod turns: a
         coarse rod at 100 steps a motor turn, refactored every 50 steps (half a turn), ends
-        3x farther from Euler than one refactored every 25 (tests/test_implicit.py)."""
+        0.094 um from Euler, 0.032 with refreshes at 0.5 rad (0.028 at 1 rad, 0.033 at 0.2;
+        tests/test_implicit.py, at thirty times the step where Euler blows up)."""
         if self._lu is None or scheduled or h != self._h_factored:
             return True
         cos = (np.einsum("nij,nij->n", state.D, self._D_factored) - 1.0) / 2.0
