@@ -256,14 +256,18 @@ def _split_row(name: str, cfg: dict, repeats: int) -> dict:
 
 
 def bench_speedup(
-    repeats: int = 3, steps: int = 200, bundle: str = "tests/data/fig8_bundle.npz"
+    repeats: int = 3,
+    steps: int = 200,
+    bundle: str = "tests/data/fig8_bundle.npz",
+    refreshes: tuple[int, ...] = (50,),
 ) -> list[dict]:
     """Wall time per simulated second at the paper's physics: the paper's forward Euler
     (1e-7 s, float64 sums) against `resolution=paper`'s default, the implicit stepper at
-    5e-6 s with float32 sums (blocks of 32, refresh every 50 steps, so its factorizations
-    are amortized as in a run), for 1 and 4 flagella timed alternately from the same spun-up
-    state, and for the four in a bundle, in contact (the state ``bundle``, Fig. 8's ring at
-    t = 0.1566 s, if that file is there); medians over ``repeats``."""
+    5e-6 s with float32 sums (blocks of 32; ``steps`` steps, so its factorizations, every
+    ``refresh`` steps, are amortized as in a run), for 1 and 4 flagella timed alternately
+    from the same spun-up state, and for the four in a bundle, in contact (the state
+    ``bundle``, Fig. 8's ring at t = 0.1566 s, if that file is there); medians over
+    ``repeats``.  Each of ``refreshes`` past the first adds a column and its speedup."""
     from flagsim.config.build import build_scene_from, to_config
     from flagsim.dynamics.implicit import LinearlyImplicit
     from flagsim.dynamics.rhs import Model
@@ -273,6 +277,7 @@ def bench_speedup(
     scenes = [("1 flagellum", {}, None), ("4 flagella, ring", ring, None)]
     if os.path.exists(bundle):
         scenes.append(("4 flagella, bundle (in contact)", ring, bundle))
+    labels = {r: "" if k == 0 else f"_refresh{r}" for k, r in enumerate(refreshes)}
     rows = []
     for name, cfg, start in scenes:
         scene = build_scene_from(to_config(cfg))
@@ -283,25 +288,21 @@ def bench_speedup(
         else:
             data = np.load(start)
             t_start, state = float(data["t"]), State(data["X"], data["D"], np.zeros((0, 3)))
-        times: dict[str, list[float]] = {"euler": [], "implicit": []}
+        cases = [("euler", lambda: euler, 1e-7, "float64")]
+        cases += [(r, lambda r=r: LinearlyImplicit(refresh=r), 5e-6, "float32") for r in refreshes]
+        times: dict = {key: [] for key, *_ in cases}
         for _ in range(repeats):
-            for key, stepper, dt, p in (
-                ("euler", euler, 1e-7, "float64"),
-                ("implicit", LinearlyImplicit(), 5e-6, "float32"),
-            ):
+            for key, make, dt, p in cases:
                 t0 = time.perf_counter()
-                run_steps(stepper, models[p], state, t_start, dt, steps)
+                run_steps(make(), models[p], state, t_start, dt, steps)
                 times[key].append((time.perf_counter() - t0) / steps / dt)
-        e, i = statistics.median(times["euler"]), statistics.median(times["implicit"])
-        rows.append(
-            {
-                "scene": name,
-                "nodes": scene.n_nodes,
-                "euler_1e-7_wall_s_per_sim_s": e,
-                "implicit_5e-6_float32_wall_s_per_sim_s": i,
-                "speedup": e / i,
-            }
-        )
+        e = statistics.median(times["euler"])
+        row = {"scene": name, "nodes": scene.n_nodes, "euler_1e-7_wall_s_per_sim_s": e}
+        for r in refreshes:
+            i = statistics.median(times[r])
+            row[f"implicit_5e-6_float32{labels[r]}_wall_s_per_sim_s"] = i
+            row[f"speedup{labels[r]}"] = e / i
+        rows.append(row)
     return rows
 
 
@@ -723,6 +724,9 @@ def main(argv: list[str] | None = None) -> None:
         "speedup", help="wall time per simulated second: implicit against the paper's Euler"
     )
     su.add_argument("--repeats", type=int, default=3)
+    su.add_argument(
+        "--refresh", type=int, nargs="+", default=[50], help="implicit refresh intervals to time"
+    )
     sp = sub.add_parser("split", help="one step split into kernel / rod / contact / output")
     sp.add_argument("--ds", type=float, default=0.03)
     sm = sub.add_parser(
@@ -756,7 +760,7 @@ def main(argv: list[str] | None = None) -> None:
     elif args.what == "stability" and args.implicit:
         print(_table(bench_implicit_stability(steps=min(args.steps, 1000))))
     elif args.what == "speedup":
-        print(_table(bench_speedup(args.repeats)))
+        print(_table(bench_speedup(args.repeats, refreshes=tuple(args.refresh))))
     elif args.what == "stability":
         rows = bench_stability(steps=args.steps)
         print(_table(rows))
