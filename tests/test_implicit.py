@@ -222,49 +222,46 @@ def test_four_flagella_in_a_bundle_at_the_papers_physics_step_through_contact():
     assert np.abs(model.sigma).max() < 0.15  # shear/stretch strain (0.08 at the start)
 
 
-def test_the_step_map_tells_a_stable_block_from_an_unstable_one(tmp_path):
-    """`flagsim-bench step-map` at a run's checkpoint: at 30 x Euler's limit blocks of 2
-    nodes (predicted gain 2.6) amplify a perturbation, blocks of 16 do not,
-    and Euler at 1e-7 s, far below its limit here, does not either."""
+@pytest.fixture(scope="module")
+def coarse_run(tmp_path_factory) -> str:
+    """A job directory of a 1 ms run of a short coarse rod, with its checkpoint."""
     import subprocess
     import sys
 
-    from flagsim.cli.bench import bench_step_map
-
+    run = tmp_path_factory.mktemp("coarse_run")
     args = ["discretization.ds=0.1", "flagellum.filament.length=2.94", "t_end=1e-3"]
     subprocess.run(
-        [sys.executable, "-m", "flagsim.cli.main", *args, f"hydra.run.dir={tmp_path}"],
+        [sys.executable, "-m", "flagsim.cli.main", *args, f"hydra.run.dir={run}"],
         check=True,
         capture_output=True,
         timeout=300,
     )
+    return str(run)
+
+
+def test_the_step_map_tells_a_stable_block_from_an_unstable_one(coarse_run):
+    """`flagsim-bench step-map` at a run's checkpoint: at 30 x Euler's limit blocks of 2
+    nodes (predicted gain 2.6) amplify a perturbation, blocks of 16 do not,
+    and Euler at 1e-7 s, far below its limit here, does not either."""
+    from flagsim.cli.bench import bench_step_map
+
     dt = 30 * euler_limit(_model().scene)[0]
     rows = {
         r["stepper"]: r["largest_abs_eigenvalue"]
-        for r in bench_step_map(str(tmp_path), None, dt, [2, 16])
+        for r in bench_step_map(coarse_run, None, dt, [2, 16])
     }
     assert rows["implicit, block 2"] > 1.5
     assert rows["implicit, block 16"] < 1.01
     assert rows["euler"] < 1.01
 
 
-def test_step_convergence_shows_the_first_order_of_a_runs_stepper(tmp_path):
+def test_step_convergence_shows_the_first_order_of_a_runs_stepper(coarse_run):
     """`flagsim-bench step-convergence` from a run's checkpoint (a coarse rod, 3x to 11x
     Euler's limit): the tip gap to the finest step shrinks ~3x from 4 dt to 2 dt against
     dt, as a first-order step's does."""
-    import subprocess
-    import sys
-
     from flagsim.cli.bench import bench_step_convergence
 
-    args = ["discretization.ds=0.1", "flagellum.filament.length=2.94", "t_end=1e-3"]
-    subprocess.run(
-        [sys.executable, "-m", "flagsim.cli.main", *args, f"hydra.run.dir={tmp_path}"],
-        check=True,
-        capture_output=True,
-        timeout=300,
-    )
-    rows = bench_step_convergence(str(tmp_path), None, 4e-3, [4e-5, 2e-5, 1e-5], 1e-3)
+    rows = bench_step_convergence(coarse_run, None, 4e-3, [4e-5, 2e-5, 1e-5], 1e-3)
     gap = {r["dt_s"]: np.array(r["tip_vs_finest_um"].split(), float) for r in rows}
     assert all(r["rejected"] == 0 and r["t0_s"] == pytest.approx(1e-3) for r in rows)
     assert gap[1e-5].shape == (4,) and (gap[1e-5] == 0).all()
