@@ -416,32 +416,38 @@ def bench_step_convergence(
     dts: list[float],
     every: float,
     overrides: list[str] = (),
+    euler: bool = False,
 ) -> list[dict]:
     """The run's stepper (its solver config with ``overrides``, step control on) from a
-    run's state (:func:`_run_state`) for ``span`` s at each step of ``dts``: every
-    flagellum's tip against the smallest step's at each output time (``every`` s), and what
+    run's state (:func:`_run_state`) for ``span`` s at each step of ``dts``, and with
+    ``euler`` the paper's scheme too (forward Euler at 1e-7 s, float64 sums): every
+    flagellum's tip against the finest run's at each output time (``every`` s), and what
     each cost."""
     from flagsim.dynamics.integrators import make_stepper
     from flagsim.dynamics.rhs import State
 
-    finest = min(dts)
-    tips, rows = {}, []
-    for dt in sorted(dts, reverse=True):
-        config, model, X, D, t0 = _run_state(run, state_path, None, overrides)
+    cases = [(None, dt, None) for dt in sorted(dts, reverse=True)]
+    cases += [("euler", 1e-7, "float64")] if euler else []
+    tips, rows = [], []
+    for integrator, dt, precision in cases:
+        config, model, X, D, t0 = _run_state(run, state_path, precision, overrides)
         solver = config.solver
+        integrator = integrator or solver.integrator
         stepper = make_stepper(
-            solver.integrator, model.scene.eps, solver.tolerance, dt, solver.block, solver.refresh
+            integrator, model.scene.eps, solver.tolerance, dt, solver.block, solver.refresh
         )
         state, per = State(X.copy(), D.copy(), np.zeros((0, 3))), round(every / dt)
         ends = model.scene.offsets[1:] - 1
-        tips[dt], start = [], time.perf_counter()
+        tips.append([])
+        start = time.perf_counter()
         for i in range(round(span / dt)):
             state = stepper(model, state, t0 + i * dt, dt)
             if (i + 1) % per == 0:
-                tips[dt].append(state.X[ends].copy())
+                tips[-1].append(state.X[ends].copy())
         rows.append(
             {
                 "t0_s": t0,
+                "integrator": integrator,
                 "dt_s": dt,
                 "substeps": getattr(stepper, "accepted", round(span / dt)),
                 "rejected": getattr(stepper, "rejected", 0),
@@ -449,8 +455,9 @@ def bench_step_convergence(
                 "wall_s": round(time.perf_counter() - start, 1),
             }
         )
-    for row in rows:
-        gap = np.linalg.norm(np.array(tips[row["dt_s"]]) - np.array(tips[finest]), axis=-1)
+    finest = np.array(tips[-1])
+    for row, tip in zip(rows, tips, strict=True):
+        gap = np.linalg.norm(np.array(tip) - finest, axis=-1)
         row["tip_vs_finest_um"] = " ".join(f"{g:.3g}" for g in gap.max(axis=-1))
     return rows
 
@@ -744,6 +751,7 @@ def main(argv: list[str] | None = None) -> None:
     sc.add_argument("--span", type=float, default=0.02, help="simulated time, s")
     sc.add_argument("--dts", type=float, nargs="+", default=[5e-6, 2.5e-6, 1.25e-6])
     sc.add_argument("--every", type=float, default=5e-3, help="output interval, s")
+    sc.add_argument("--euler", action="store_true", help="also the paper's Euler, 1e-7 s")
     sc.add_argument("overrides", nargs="*", help="config changes, e.g. solver.refresh=100")
     sub.add_parser("integrators", help="error against cost of Euler and Heun")
     sub.add_parser("peak", help="scalar FMA throughput (to infer the clock and FLOP peak)")
@@ -770,7 +778,7 @@ def main(argv: list[str] | None = None) -> None:
         print(_table(bench_step_map(args.run, args.state, args.dt, args.blocks)))
     elif args.what == "step-convergence":
         rows = bench_step_convergence(
-            args.run, args.state, args.span, args.dts, args.every, args.overrides
+            args.run, args.state, args.span, args.dts, args.every, args.overrides, args.euler
         )
         print(_table(rows))
     elif args.what == "split":

@@ -1,0 +1,25 @@
+#!/usr/bin/env bash
+# The long runs at the paper's physics (issue 9's wall-time targets, issue 10's figures),
+# one after another, each resumable: rerun this script to continue where it stopped (a
+# finished run is only reopened).  Results in results/NAME, logs in results/NAME.log, one
+# line per run with its wall time in results/paper_runs.txt.
+#
+#   bash experiments/paper_runs.sh            # all, in this order
+#   bash experiments/paper_runs.sh fig12_v5   # one
+cd "$(dirname "$0")/.."
+declare -A RUNS=(
+  [fig8_v5]="experiment=fig8"                      # Figs. 8-9, four flagella, to 1 s
+  [fig12_v5]="experiment=fig12"                    # Figs. 12 and 14, to 1.2 s
+  [fig8_n2]="experiment=fig8 scene.n=2"            # Fig. 9, two flagella
+  [fig8_n3]="experiment=fig8 scene.n=3"            # Fig. 9, three flagella
+)
+ORDER=(fig8_v5 fig12_v5 fig8_n2 fig8_n3)
+for name in "${@:-${ORDER[@]}}"; do
+  start=$(date +%s)
+  # shellcheck disable=SC2086
+  flagsim ${RUNS[$name]} output.progress=false hydra.run.dir="results/$name" resume=true \
+    >> "results/$name.log" 2>&1
+  rc=$?
+  echo "$name rc=$rc wall_s=$(( $(date +%s) - start )) ended $(date -u +%FT%H:%M) commit $(git rev-parse --short HEAD)" \
+    >> results/paper_runs.txt
+done
