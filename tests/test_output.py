@@ -176,7 +176,9 @@ def test_resuming_a_job_killed_before_its_first_batch_starts_it_afresh(tmp_path)
     cfg = {**TINY, "output": {"every": 2e-4, "flush_every": 2}}
     flagsim.simulate(cfg, output=out)
     with xr.open_dataset(out, engine="h5netcdf") as ds:
-        ds.isel(time=slice(0, 0)).to_netcdf(tmp_path / "empty.h5", engine="h5netcdf")
+        empty = ds.isel(time=slice(0, 0))
+        empty.encoding = {}  # the time dimension unlimited as written, nothing else
+        empty.to_netcdf(tmp_path / "empty.h5", engine="h5netcdf")
     (tmp_path / "empty.h5").replace(out)
     out.with_suffix(".ckpt.npz").unlink()
     ds = flagsim.simulate({**cfg, "resume": True}, output=out)
