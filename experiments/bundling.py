@@ -1,12 +1,14 @@
 """How a multi-flagella run bundles, over time: a Markdown table for docs/results.md.
 
-    python experiments/bundling.py RESULT.h5 [--every 0.05] [--against OTHER.h5]
+    python experiments/bundling.py RESULT.h5 [--every 0.05] [--against OTHER.h5] [--to F]
 
 Per output time (every ``--every`` s): the mean and largest distance between free ends
 (a bundle is complete when every pair is within 0.5 um, flagsim.analysis.metrics), the
 closest approach of two flagella and where it is (arclength s from each motor), the total
 contact force and the flux through the default disk; with ``--against``, the largest
-distance of any tip from the same tip in another run of the scene (um).
+distance of any tip from the same tip in another run of the scene (um); with ``--to F``,
+each other flagellum's tip distance to flagellum F's (Fig. 14's curves: F = -1, the
+central one of Figs. 12-13).
 """
 
 from __future__ import annotations
@@ -31,7 +33,9 @@ def closest_points(X: np.ndarray, s: np.ndarray) -> tuple[float, str]:
     return best, where
 
 
-def table(ds: xr.Dataset, every: float, other: xr.Dataset | None = None) -> str:
+def table(
+    ds: xr.Dataset, every: float, other: xr.Dataset | None = None, to: int | None = None
+) -> str:
     t = ds.time.values
     tips = tip_distances(ds)
     apart = np.full(t.size, np.nan)
@@ -45,15 +49,23 @@ def table(ds: xr.Dataset, every: float, other: xr.Dataset | None = None) -> str:
     lines = [
         "| t (s) | mean tip distance (um) | largest (um) | closest approach (um) | where (um) "
         "| contact force (pN) | flux (um^3/s) |"
-        + (" tips from the other run (um) |" if other else ""),
-        "|---|---|---|---|---|---|---|" + ("---|" if other else ""),
+        + (" tips from the other run (um) |" if other else "")
+        + (f" tips to flagellum {to} (um) |" if to is not None else ""),
+        "|---|---|---|---|---|---|---|"
+        + ("---|" if other else "")
+        + ("---|" if to is not None else ""),
     ]
+    if to is not None:
+        tip = ds.tip.values
+        f = to % tip.shape[1]
+        to_tip = np.linalg.norm(np.delete(tip, f, axis=1) - tip[:, f : f + 1], axis=-1)
     for k in keep:
         d, where = closest_points(ds.X.values[k], ds.s.values)
         lines.append(
             f"| {t[k]:.3f} | {tips[k].mean():.3f} | {tips[k].max():.3f} | {d:.3f} | {where} "
             f"| {1e3 * force[k]:.3g} | {float(ds.flux.values[k]):.2f} |"
             + (f" {apart[k]:.4f} |" if other else "")
+            + (" " + " ".join(f"{x:.2f}" for x in to_tip[k]) + " |" if to is not None else "")
         )
     return "\n".join(lines)
 
@@ -63,10 +75,11 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("result")
     p.add_argument("--every", type=float, default=0.05, help="s between rows")
     p.add_argument("--against", help="another result of the same scene, to compare tips with")
+    p.add_argument("--to", type=int, help="also every tip's distance to this flagellum's tip")
     a = p.parse_args(argv)
     other = xr.open_dataset(a.against, engine="h5netcdf").load() if a.against else None
     with xr.open_dataset(a.result, engine="h5netcdf") as ds:
-        print(table(ds.load(), a.every, other))
+        print(table(ds.load(), a.every, other, a.to))
         print(f"\ncomplete: {ds.attrs.get('complete')}, stop: {ds.attrs.get('stop_reason', '')}")
 
 
