@@ -108,3 +108,31 @@ def test_hook_angle_measures_the_bend_at_the_hook():
     from flagsim.analysis.metrics import hook_angle_deg
 
     np.testing.assert_allclose(hook_angle_deg(ds)[:, 0], [0.0, 40.0], atol=1e-9)
+
+
+def test_the_bundling_table_gives_fig14s_tip_distances_to_the_central_flagellum(tmp_path):
+    """`experiments/bundling.py --to -1` on Fig. 12's layout (three flagella around a
+    central one, leaning away from it), at t = 0: every outer tip is the layout's
+    ``tip_distance`` (2.45 um, the paper's start) from the central tip."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    import flagsim
+
+    cfg = {"scene": {"layout": "central"}, "t_end": 0.0, "discretization": {"ds": 0.1}}
+    ds = flagsim.simulate({**cfg, "solver": {"integrator": "euler", "dt": 1e-6}})
+    out = tmp_path / "central.h5"
+    ds.to_netcdf(out, engine="h5netcdf")
+    script = Path(__file__).parents[1] / "experiments" / "bundling.py"
+    p = subprocess.run(
+        [sys.executable, str(script), str(out), "--to", "-1"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    header, _, first = p.stdout.splitlines()[:3]
+    assert header.endswith("tips to flagellum -1 (um) |")
+    to_centre = np.array(first.strip(" |").split("|")[-1].split(), float)
+    assert to_centre.shape == (3,)
+    np.testing.assert_allclose(to_centre, 2.45, atol=0.006)  # printed to 0.01 um
