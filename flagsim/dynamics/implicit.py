@@ -18,9 +18,9 @@ flagella 0.17 um apart go unstable at 1e-5 s.  The far field and everything slow
 explicit, in f.  The step is first order whatever J and M_c are (a W-method), so the
 Jacobian and the sparse LU factorization are reused for ``refresh`` steps, turned with each
 node's triad in between (co-rotation, below), and refreshed early when the substep changes
-or a triad has turned by ``max_stale_turn`` rad (at the paper's 5e-6 s and 100 Hz, 100
-steps turn 0.31 rad); contacts that come in between are added to it by low-rank (Woodbury)
-updates.
+or a triad has turned by ``max_stale_turn`` rad (at the paper's 5e-6 s and 100 Hz, the
+50 steps between refreshes turn 0.16 rad: the schedule comes first); contacts that come
+in between are added to it by low-rank (Woodbury) updates.
 
 Motor nodes' rows are the identity with their prescribed increment on the right, so the
 motor turns exactly and its neighbours respond to it implicitly; the triads turn by the
