@@ -77,7 +77,13 @@ def simulate(
     else:
         check_time_step(dt, scene, solver.allow_unstable, solver.integrator, solver.block)
     stepper = make_stepper(
-        solver.integrator, scene.eps, solver.tolerance, first_step, solver.block, solver.refresh
+        solver.integrator,
+        scene.eps,
+        solver.tolerance,
+        first_step,
+        solver.block,
+        solver.refresh,
+        solver.merge,
     )
     model = Model(scene, solver.precision)
     n_steps = round(config.t_end / dt)
@@ -139,7 +145,12 @@ def _comparable(config_yaml: str) -> dict:
     return c
 
 
-_READ_ONLY_BY = {"block": "implicit", "refresh": "implicit", "tolerance": "adaptive"}
+_READ_ONLY_BY = {
+    "block": "implicit",
+    "refresh": "implicit",
+    "merge": "implicit",
+    "tolerance": "adaptive",
+}
 
 
 def _killed_before_first_batch(output: str | Path) -> bool:

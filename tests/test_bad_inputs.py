@@ -33,6 +33,7 @@ BAD = [
     ("an implicit step past its limit", ["solver.dt=1e-3"], r"limit .* implicit stepper"),
     ("a blob as small as the spacing", ["solver=euler", "discretization.eps_over_ds=1"], r"eps"),
     ("implicit blocks of one node", ["solver.block=1"], r"solver\.block must be"),
+    ("implicit clusters of no block", ["solver.merge=0"], r"solver\.merge must be"),
     ("flagella overlapping at the start", ["scene=ring", "scene.radius=0.01"], r"overlap"),
     ("two flagella 0.05 um apart", ["scene=parallel", "scene.separation=0.05"], r"overlap"),
     (

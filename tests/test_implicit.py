@@ -314,6 +314,53 @@ def test_a_contact_after_the_factorization_is_added_exactly_by_a_low_rank_update
     np.testing.assert_allclose(got, expected, rtol=0, atol=1e-9 * np.abs(expected).max())
 
 
+def test_the_cluster_factorization_solves_the_implicit_matrix_exactly():
+    """Fig. 8's bundle in clusters of up to 16 blocks, several rods in one: the cluster
+    blocks factored dense and the elastic coupling between clusters by Woodbury give the
+    sparse direct solution of A x = b, in float64 to round-off, in float32 to its digits."""
+    import scipy.sparse as sp
+    from scipy.sparse.linalg import spsolve
+
+    from flagsim.dynamics.implicit import ClusterLU, clusters
+    from flagsim.kernels.implicit import implicit_csr
+
+    data = np.load(Path(__file__).parent / "data" / "fig8_bundle.npz")
+    cfg = {"scene": {"layout": "ring", "n": 4}, "discretization": {"ds": 0.03, "eps_over_ds": 3.5}}
+    model = Model(build_scene_from(to_config(cfg)))
+    sc, state = model.scene, State(data["X"], data["D"], np.zeros((0, 3)))
+    model.rates(state, float(data["t"]))
+    members, cstart = clusters(sc, state.X, 32, 3 * sc.eps, 16 * 32)
+    assert (np.diff(cstart) > 2 * 32).any()  # some cluster holds several rods' blocks
+    stepper = LinearlyImplicit()
+    stepper._prepare(model)
+    none = np.zeros(sc.n_nodes + 1, dtype=np.int64)
+    csr = implicit_csr(
+        state.X, members, cstart, sc.owner, model.load_jacobian(state), none,
+        none[:0], np.zeros((0, 6, 6)), stepper._slip, stepper._held, 5e-6, sc.eps,
+        sc.fluid.viscosity,
+    )  # fmt: skip
+    n = 6 * sc.n_nodes
+    A = sp.csr_matrix((csr[2], csr[1], csr[0]), shape=(n, n))
+    b = np.random.default_rng(1).standard_normal(n)
+    expected = spsolve(A.tocsc(), b)
+    for precision, rtol in (("float64", 1e-10), ("float32", 1e-3)):
+        lu = ClusterLU(*csr, members, cstart, precision)
+        assert lu._cols.size > 0  # the coupling columns are exercised
+        got = lu.solve(b)
+        assert np.abs(got - expected).max() < rtol * np.abs(expected).max()
+
+
+def test_a_singular_cluster_is_a_failed_step_not_a_wrong_one():
+    from flagsim.dynamics.implicit import ClusterLU
+
+    members, cstart = np.arange(2), np.array([0, 1, 2])
+    indptr = np.arange(13)  # a diagonal 12 x 12 with one zero
+    data = np.ones(12)
+    data[7] = 0.0
+    with pytest.raises(np.linalg.LinAlgError, match="cluster 1"):
+        ClusterLU(indptr, np.arange(12), data, members, cstart)
+
+
 def test_new_contact_pairs_are_found_whatever_their_order():
     known = np.array([3 * 10 + 7, 1 * 10 + 9])  # keys i n + j, n = 10
     pairs = np.array([[5, 8], [3, 7], [0, 2], [1, 9]])  # not in key order

@@ -351,7 +351,7 @@ def implicit_step_map(model, X: np.ndarray, D: np.ndarray, t: float, dt: float, 
         rhs = dt * np.hstack([V, W])
         nodes, motor = model.motor_increments(t, t + dt)
         rhs[nodes] = motor
-        dq = stepper._lu.solve(rhs.ravel(), trans="T").reshape(-1, 6)
+        dq = stepper._lu.solve(rhs.ravel()).reshape(-1, 6)
         return _moved(model, y, dq, dt, U, t + dt)
 
     return step
@@ -434,7 +434,13 @@ def bench_step_convergence(
         solver = config.solver
         integrator = integrator or solver.integrator
         stepper = make_stepper(
-            integrator, model.scene.eps, solver.tolerance, dt, solver.block, solver.refresh
+            integrator,
+            model.scene.eps,
+            solver.tolerance,
+            dt,
+            solver.block,
+            solver.refresh,
+            solver.merge,
         )
         state, per = State(X.copy(), D.copy(), np.zeros((0, 3))), round(every / dt)
         ends = model.scene.offsets[1:] - 1

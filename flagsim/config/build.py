@@ -231,6 +231,8 @@ def check(c: Config) -> None:
         errors.append(f"solver.block must be at least 2 nodes, got {c.solver.block}")
     if c.solver.refresh < 1:
         errors.append(f"solver.refresh must be at least 1 step, got {c.solver.refresh}")
+    if c.solver.merge < 1:
+        errors.append(f"solver.merge must be at least 1 block, got {c.solver.merge}")
     if c.solver.precision not in ("float64", "float32"):
         errors.append(f"solver.precision: {c.solver.precision!r} is not float64 or float32")
     if not (math.isfinite(c.t_end) and c.t_end >= 0):

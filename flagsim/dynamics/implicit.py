@@ -16,7 +16,8 @@ explicit.  Near another flagellum a rod's stiff modes move that flagellum's poin
 much as its own, which is why close blocks of different rods share a cluster: without it two
 flagella 0.17 um apart go unstable at 1e-5 s.  The far field and everything slow stay
 explicit, in f.  The step is first order whatever J and M_c are (a W-method), so the
-Jacobian and the sparse LU factorization are reused for ``refresh`` steps, turned with each
+Jacobian and its factorization (cluster by cluster, :class:`ClusterLU`) are reused for
+``refresh`` steps, turned with each
 node's triad in between (co-rotation, below), and refreshed early when the substep changes
 or a triad has turned by ``max_stale_turn`` rad (at the paper's 5e-6 s and 100 Hz, the
 50 steps between refreshes turn 0.16 rad: the schedule comes first); contacts that come
@@ -47,15 +48,15 @@ Steps that saturate instead of diverging are the blow-up guard's to catch
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
-import scipy.sparse as sp
-from scipy.sparse.linalg import splu
+import scipy.linalg as la
 
 from flagsim.dynamics.rhs import Model, State
 from flagsim.dynamics.steppers import BlowupError
 from flagsim.kernels.contact import close_pairs
-from flagsim.kernels.implicit import implicit_csr
+from flagsim.kernels.implicit import implicit_csr, split_clusters
 from flagsim.kernels.rod import corotate, rotate_frames
 from flagsim.kernels.stokes import pair_mobility
 from flagsim.model.scene import Scene
@@ -112,6 +113,64 @@ def _root(parent: np.ndarray, i: int) -> int:
     return int(i)
 
 
+class ClusterLU:
+    """A = I - h M_c J (CSR arrays) factored cluster by cluster: :meth:`solve` gives A^-1 b.
+
+    M_c couples nodes only within a cluster, so A is block diagonal by cluster but for the
+    rod's elastic coupling across a cluster's two ends, a few columns (6 per node a
+    cluster's rows reach outside it).  Each cluster's block is factored dense (LAPACK, in
+    ``precision``) and the coupling columns U are taken by the Woodbury identity,
+    A^-1 b = y - Z S^-1 y[c], y = B^-1 b, Z = B^-1 U, S = I + Z[c] (c the coupling
+    columns; Z and S in float64).  Against a sparse LU of the same A: the same solution
+    to 1e-12 in float64, factor 2x and solve 2-5x faster on Fig. 8's bundle (clusters of
+    up to 512 nodes); in float32 the dense blocks' solution is within ~1e-4 of float64's
+    (a sparse float32 LU 5e-6), far inside the step's own error.
+    Raises numpy.linalg.LinAlgError if a block is singular.
+    """
+
+    def __init__(self, indptr, indices, data, members, cstart, precision: str = "float64"):
+        n = indptr.size - 1
+        bstart = 6 * cstart
+        dofs = (6 * members[:, None] + np.arange(6)).ravel()
+        cluster = np.empty(n, dtype=np.int64)
+        cluster[dofs] = np.repeat(np.arange(cstart.size - 1), np.diff(bstart))
+        local = np.empty(n, dtype=np.int64)
+        local[dofs] = np.arange(n) - np.repeat(bstart[:-1], np.diff(bstart))
+        self._dtype = np.dtype(precision)
+        blocks, offset, rows, cols, vals = split_clusters(
+            indptr, indices, data.astype(self._dtype), cluster, local, bstart
+        )
+        self._dofs = [dofs[bstart[q] : bstart[q + 1]] for q in range(cstart.size - 1)]
+        self._lus = []
+        for q, d in enumerate(self._dofs):
+            B = blocks[offset[q] : offset[q + 1]].reshape(d.size, d.size)
+            with warnings.catch_warnings():  # a zero pivot is reported just below
+                warnings.simplefilter("ignore", la.LinAlgWarning)
+                lu = la.lu_factor(B, overwrite_a=True, check_finite=False)
+            if not np.all(np.diagonal(lu[0])):
+                raise np.linalg.LinAlgError(f"cluster {q} of the implicit matrix is singular")
+            self._lus.append(lu)
+        self._cols, column = np.unique(cols, return_inverse=True)
+        if self._cols.size:
+            U = np.zeros((n, self._cols.size), dtype=self._dtype)
+            U[rows, column] = vals
+            self._Z = self._blocks(U).astype(np.float64)
+            self._S = la.lu_factor(np.eye(self._cols.size) + self._Z[self._cols])
+
+    def _blocks(self, b: np.ndarray) -> np.ndarray:
+        x = np.empty_like(b)
+        for d, lu in zip(self._dofs, self._lus, strict=True):
+            x[d] = la.lu_solve(lu, b[d], check_finite=False)
+        return x
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        """A^-1 b for b (6N,), float64."""
+        y = self._blocks(b.astype(self._dtype)).astype(np.float64)
+        if self._cols.size:
+            y -= self._Z @ la.lu_solve(self._S, y[self._cols], check_finite=False)
+        return y
+
+
 class LinearlyImplicit:
     """The linearly implicit cluster-Jacobi stepper (module docstring).
 
@@ -119,7 +178,10 @@ class LinearlyImplicit:
     to ``merge`` blocks.  Both were set by the step map's eigenvalues (docs/stability.md):
     four flagella in a tight bundle (Fig. 8 at 0.316 s) need blocks of 32 (16: -1.33), and
     where Fig. 12's outer flagella cross near the central one a cluster must hold 128 nodes
-    (64: -1.03).
+    (64: -1.03).  Clusters of 4 blocks hold the tight bundle only just: from Fig. 8's bundle
+    at 0.44 s they shorten the substep to 6e-7 s for a while (1489 substeps in 2 ms of 5e-6
+    s) and one round-off apart they are rejected 15-46 times, where 8 blocks take the 400
+    substeps of 5e-6 s; hence ``merge`` 8 (docs/stability.md, "Clusters in a bundle").
     ``h`` (s) is the substep in force (inf: the loop's dt); it is saved in checkpoints.
     Counters since this process started: ``accepted`` and ``rejected`` substeps and
     ``factorizations``.
@@ -130,7 +192,7 @@ class LinearlyImplicit:
         block: int = 32,
         refresh: int = 50,
         reach: float = 3.0,
-        merge: int = 4,
+        merge: int = 8,
         max_update: int = 24,
         max_move: float = 2.0,
         max_turn: float = 1.0,
@@ -194,15 +256,8 @@ class LinearlyImplicit:
             sc.eps,
             sc.fluid.viscosity,
         )
-        n = 6 * sc.n_nodes
-        # A's CSR arrays are A^T's CSC ones: factor A^T and solve with trans="T".  In float32
-        # (precision=float32) the factorization is 2x faster and each solve too (Fig. 8's
-        # tight bundle: 0.18 s and 3.7 ms against 0.37 s and 7.6 ms), the solution within
-        # 3e-6 of float64's: the step's own error is of the Jacobian it holds, far larger.
-        At = sp.csc_matrix((data.astype(model.precision), indices, indptr), shape=(n, n))
         self.factorizations += 1
         self._h_factored = h
-        self._precision = model.precision
         self._covered = np.zeros(sc.n_nodes, dtype=bool)
         self._covered[model.pairs.ravel()] = True
         self._D_factored = state.D.copy()
@@ -210,12 +265,8 @@ class LinearlyImplicit:
         self._pairs_factored = np.unique(_pair_keys(model.pairs, sc.n_nodes))
         self._update = None  # rank-one terms for contacts since the factorization
         try:
-            # A is structurally symmetric with a heavy diagonal (1 + step x stiffness): a
-            # symmetric ordering without pivoting fills half as much as COLAMD with partial
-            # pivoting (Fig. 8's bundle: 2.0 M against 4.4 M entries, factor 1.4x and solve
-            # 1.6x faster, the same solution to 1e-13); a zero pivot is a failed step
-            self._lu = splu(At, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0)
-        except RuntimeError:  # exactly singular
+            self._lu = ClusterLU(indptr, indices, data, members, cstart, model.precision)
+        except np.linalg.LinAlgError:  # exactly singular: a failed step
             self._lu = None
 
     def _stale(self, state: State, h: float, scheduled: bool) -> bool:
@@ -283,8 +334,8 @@ class LinearlyImplicit:
     def _apply_inverse(self, D: np.ndarray, ref: np.ndarray, b: np.ndarray) -> np.ndarray:
         """(R (I - h M_c J)_factored^-1 R^T) b for b (6N,), R each node's turn since then."""
         local = corotate(D, ref, b.reshape(-1, 6), True)
-        x = self._lu.solve(local.ravel().astype(self._precision), trans="T")
-        return corotate(D, ref, x.reshape(-1, 6).astype(np.float64), False).ravel()
+        x = self._lu.solve(local.ravel())
+        return corotate(D, ref, x.reshape(-1, 6), False).ravel()
 
     def _solve(self, model: Model, state: State, t: float, h: float, scheduled: bool):
         """Increments (N, 6) and tracer velocities of one substep, or None if it fails."""

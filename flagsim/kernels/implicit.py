@@ -116,3 +116,41 @@ def implicit_csr(
                         data[p] = row[r, 6 * cj + s]
                         p += 1
     return indptr, indices, data
+
+
+@nb.njit(**_JIT)
+def split_clusters(indptr, indices, data, cluster, local, bstart):  # pragma: no cover
+    """A (CSR) split into its clusters' dense diagonal blocks and what couples them.
+
+    ``cluster`` and ``local`` (6N,) give each unknown's cluster and its place in that
+    cluster's block, of n_q = bstart[q + 1] - bstart[q] unknowns.  Returns the flat
+    ``blocks`` (block q, n_q x n_q row-major, at blocks[offset[q]:offset[q + 1]]),
+    ``offset``, and the entries between clusters (row in one, column in another) as COO
+    rows, cols, vals.
+    """
+    nq = bstart.size - 1
+    offset = np.zeros(nq + 1, dtype=np.int64)
+    for q in range(nq):
+        size = bstart[q + 1] - bstart[q]
+        offset[q + 1] = offset[q] + size * size
+    blocks = np.zeros(offset[-1], dtype=data.dtype)
+    between = 0
+    for i in range(indptr.size - 1):
+        for p in range(indptr[i], indptr[i + 1]):
+            if cluster[indices[p]] != cluster[i]:
+                between += 1
+    rows = np.empty(between, dtype=np.int64)
+    cols = np.empty(between, dtype=np.int64)
+    vals = np.empty(between, dtype=data.dtype)
+    e = 0
+    for i in range(indptr.size - 1):
+        q = cluster[i]
+        size = bstart[q + 1] - bstart[q]
+        for p in range(indptr[i], indptr[i + 1]):
+            j = indices[p]
+            if cluster[j] == q:
+                blocks[offset[q] + local[i] * size + local[j]] = data[p]
+            else:
+                rows[e], cols[e], vals[e] = i, j, data[p]
+                e += 1
+    return blocks, offset, rows, cols, vals
