@@ -258,16 +258,17 @@ def _split_row(name: str, cfg: dict, repeats: int) -> dict:
 def bench_speedup(
     repeats: int = 3,
     steps: int = 200,
-    bundle: str = "tests/data/fig8_bundle.npz",
-    refreshes: tuple[int, ...] = (50,),
+    bundles: tuple[str, ...] = ("tests/data/fig8_bundle.npz", "tests/data/fig8_tight_bundle.npz"),
+    variants: tuple[str, ...] = (),
 ) -> list[dict]:
     """Wall time per simulated second at the paper's physics: the paper's forward Euler
     (1e-7 s, float64 sums) against `resolution=paper`'s default, the implicit stepper at
-    5e-6 s with float32 sums (blocks of 32; ``steps`` steps, so its factorizations, every
-    ``refresh`` steps, are amortized as in a run), for 1 and 4 flagella timed alternately
-    from the same spun-up state, and for the four in a bundle, in contact (the state
-    ``bundle``, Fig. 8's ring at t = 0.1566 s, if that file is there); medians over
-    ``repeats``.  Each of ``refreshes`` past the first adds a column and its speedup."""
+    5e-6 s with float32 sums (``steps`` steps, so its factorizations, every 50 steps, are
+    amortized as in a run, and a substep it shortens counts), for 1 and 4 flagella timed
+    alternately from the same spun-up state, and for the four in contact (each state of
+    ``bundles`` that is there: Fig. 8's ring at t = 0.1566 s, and the tight bundle at
+    0.316 s); medians over ``repeats``.  Each of ``variants`` ("merge=4", "refresh=100":
+    settings of :class:`LinearlyImplicit`) adds a column and its speedup."""
     from flagsim.config.build import build_scene_from, to_config
     from flagsim.dynamics.implicit import LinearlyImplicit
     from flagsim.dynamics.rhs import Model
@@ -275,9 +276,14 @@ def bench_speedup(
 
     ring = {"scene": {"layout": "ring"}}
     scenes = [("1 flagellum", {}, None), ("4 flagella, ring", ring, None)]
-    if os.path.exists(bundle):
-        scenes.append(("4 flagella, bundle (in contact)", ring, bundle))
-    labels = {r: "" if k == 0 else f"_refresh{r}" for k, r in enumerate(refreshes)}
+    for path in bundles:
+        if os.path.exists(path):
+            t = float(np.load(path)["t"])
+            scenes.append((f"4 flagella in contact, t = {t:.4g} s", ring, path))
+    settings = {"": {}}
+    for v in variants:
+        key, value = v.split("=")
+        settings[f"_{key}{value}"] = {key: type(getattr(LinearlyImplicit(), key))(value)}
     rows = []
     for name, cfg, start in scenes:
         scene = build_scene_from(to_config(cfg))
@@ -289,7 +295,9 @@ def bench_speedup(
             data = np.load(start)
             t_start, state = float(data["t"]), State(data["X"], data["D"], np.zeros((0, 3)))
         cases = [("euler", lambda: euler, 1e-7, "float64")]
-        cases += [(r, lambda r=r: LinearlyImplicit(refresh=r), 5e-6, "float32") for r in refreshes]
+        cases += [
+            (k, lambda kw=kw: LinearlyImplicit(**kw), 5e-6, "float32") for k, kw in settings.items()
+        ]
         times: dict = {key: [] for key, *_ in cases}
         for _ in range(repeats):
             for key, make, dt, p in cases:
@@ -298,10 +306,10 @@ def bench_speedup(
                 times[key].append((time.perf_counter() - t0) / steps / dt)
         e = statistics.median(times["euler"])
         row = {"scene": name, "nodes": scene.n_nodes, "euler_1e-7_wall_s_per_sim_s": e}
-        for r in refreshes:
-            i = statistics.median(times[r])
-            row[f"implicit_5e-6_float32{labels[r]}_wall_s_per_sim_s"] = i
-            row[f"speedup{labels[r]}"] = e / i
+        for key in settings:
+            i = statistics.median(times[key])
+            row[f"implicit_5e-6_float32{key}_wall_s_per_sim_s"] = i
+            row[f"speedup{key}"] = e / i
         rows.append(row)
     return rows
 
@@ -738,7 +746,7 @@ def main(argv: list[str] | None = None) -> None:
     )
     su.add_argument("--repeats", type=int, default=3)
     su.add_argument(
-        "--refresh", type=int, nargs="+", default=[50], help="implicit refresh intervals to time"
+        "--variants", nargs="*", default=[], help="implicit settings to time too, e.g. merge=4"
     )
     sp = sub.add_parser("split", help="one step split into kernel / rod / contact / output")
     sp.add_argument("--ds", type=float, default=0.03)
@@ -774,7 +782,7 @@ def main(argv: list[str] | None = None) -> None:
     elif args.what == "stability" and args.implicit:
         print(_table(bench_implicit_stability(steps=min(args.steps, 1000))))
     elif args.what == "speedup":
-        print(_table(bench_speedup(args.repeats, refreshes=tuple(args.refresh))))
+        print(_table(bench_speedup(args.repeats, variants=tuple(args.variants))))
     elif args.what == "stability":
         rows = bench_stability(steps=args.steps)
         print(_table(rows))
