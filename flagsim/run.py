@@ -138,6 +138,7 @@ def _comparable(config_yaml: str) -> dict:
         c.pop(key, None)
     c.get("output", {}).pop("overwrite", None)
     c.get("output", {}).pop("progress", None)
+    c.get("output", {}).pop("flush_every", None)
     solver = c.get("solver", {})
     for key, integrator in _READ_ONLY_BY.items():
         if solver.get("integrator") != integrator:

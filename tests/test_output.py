@@ -198,3 +198,17 @@ def test_resume_ignores_the_keys_of_other_integrators(tmp_path):
     with pytest.raises(ConfigError, match=r"solver\.block = 8 there, 16 now"):
         again = {**implicit, "solver": {**implicit["solver"], "block": 16}}
         flagsim.simulate({**again, "t_end": 2e-3, "resume": True}, output=tmp_path / "i.h5")
+
+
+def test_a_resumed_run_may_flush_more_often_but_not_step_differently(tmp_path):
+    """How often frames reach the disk is I/O, not the run: a long run resumes with a new
+    ``output.flush_every``; a new output cadence is refused."""
+    out = tmp_path / "r.h5"
+    cfg = {**TINY, "output": {"every": 2e-4, "flush_every": 10}}
+    flagsim.simulate(cfg, output=out)
+    often = {**cfg, "output": {"every": 2e-4, "flush_every": 1}}
+    ds = flagsim.simulate({**often, "t_end": 2e-3, "resume": True}, output=out)
+    assert ds.attrs["complete"] == 1 and ds.sizes["time"] == 11
+    with pytest.raises(ConfigError, match=r"output\.every"):
+        denser = {**cfg, "output": {"every": 1e-4}}
+        flagsim.simulate({**denser, "t_end": 3e-3, "resume": True}, output=out)

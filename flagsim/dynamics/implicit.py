@@ -56,7 +56,7 @@ import scipy.linalg as la
 from flagsim.dynamics.rhs import Model, State
 from flagsim.dynamics.steppers import BlowupError
 from flagsim.kernels.contact import close_pairs
-from flagsim.kernels.implicit import implicit_csr, split_clusters
+from flagsim.kernels.implicit import cluster_correct, cluster_solve, implicit_csr, split_clusters
 from flagsim.kernels.rod import corotate, rotate_frames
 from flagsim.kernels.stokes import pair_mobility
 from flagsim.model.scene import Scene
@@ -118,14 +118,15 @@ class ClusterLU:
 
     M_c couples nodes only within a cluster, so A is block diagonal by cluster but for the
     rod's elastic coupling across a cluster's two ends, a few columns (6 per node a
-    cluster's rows reach outside it).  Each cluster's block is factored dense (LAPACK, in
-    ``precision``) and the coupling columns U are taken by the Woodbury identity,
+    cluster's rows reach outside it).  Each cluster's block B_q is factored dense (LAPACK,
+    in ``precision``) and the coupling columns U by the Woodbury identity,
     A^-1 b = y - Z S^-1 y[c], y = B^-1 b, Z = B^-1 U, S = I + Z[c] (c the coupling
-    columns; Z and S in float64).  Against a sparse LU of the same A: the same solution
-    to 1e-12 in float64, factor 2x and solve 2-5x faster on Fig. 8's bundle (clusters of
-    up to 512 nodes); in float32 the dense blocks' solution is within ~1e-4 of float64's
-    (a sparse float32 LU 5e-6), far inside the step's own error.
-    Raises numpy.linalg.LinAlgError if a block is singular.
+    columns; Z and S in float64, each column of Z kept only in the cluster it touches).
+    The solves are Numba loops over the clusters (no BLAS call a step: BLAS threads left
+    spinning after one slow down the flow sums that follow).  Against a sparse LU of the
+    same A: the same solution to 1e-12 in float64; in float32 the dense blocks' within ~1e-4
+    of float64's, far inside the step's own error.  Raises numpy.linalg.LinAlgError if a
+    block is singular.
     """
 
     def __init__(self, indptr, indices, data, members, cstart, precision: str = "float64"):
@@ -136,39 +137,75 @@ class ClusterLU:
         cluster[dofs] = np.repeat(np.arange(cstart.size - 1), np.diff(bstart))
         local = np.empty(n, dtype=np.int64)
         local[dofs] = np.arange(n) - np.repeat(bstart[:-1], np.diff(bstart))
-        self._dtype = np.dtype(precision)
+        dtype = np.dtype(precision)
         blocks, offset, rows, cols, vals = split_clusters(
-            indptr, indices, data.astype(self._dtype), cluster, local, bstart
+            indptr, indices, data.astype(dtype), cluster, local, bstart
         )
-        self._dofs = [dofs[bstart[q] : bstart[q + 1]] for q in range(cstart.size - 1)]
-        self._lus = []
-        for q, d in enumerate(self._dofs):
-            B = blocks[offset[q] : offset[q + 1]].reshape(d.size, d.size)
-            with warnings.catch_warnings():  # a zero pivot is reported just below
-                warnings.simplefilter("ignore", la.LinAlgWarning)
-                lu = la.lu_factor(B, overwrite_a=True, check_finite=False)
-            if not np.all(np.diagonal(lu[0])):
-                raise np.linalg.LinAlgError(f"cluster {q} of the implicit matrix is singular")
-            self._lus.append(lu)
+        factors = [
+            _factor_dense(blocks[offset[q] : offset[q + 1]], q) for q in range(bstart.size - 1)
+        ]
+        self._blocks = (
+            np.concatenate([lu.ravel() for lu, _ in factors]).astype(dtype),
+            offset,
+            np.concatenate([piv for _, piv in factors]).astype(np.int64),
+            bstart,
+            dofs,
+        )
         self._cols, column = np.unique(cols, return_inverse=True)
-        if self._cols.size:
-            U = np.zeros((n, self._cols.size), dtype=self._dtype)
-            U[rows, column] = vals
-            self._Z = self._blocks(U).astype(np.float64)
-            self._S = la.lu_factor(np.eye(self._cols.size) + self._Z[self._cols])
-
-    def _blocks(self, b: np.ndarray) -> np.ndarray:
-        x = np.empty_like(b)
-        for d, lu in zip(self._dofs, self._lus, strict=True):
-            x[d] = la.lu_solve(lu, b[d], check_finite=False)
-        return x
+        m = self._cols.size
+        if m == 0:
+            return
+        # Z_q = B_q^-1 U_q over the coupling columns that cluster q's rows hold
+        z, z_start, zcols, zcol_start = [], [0], [], [0]
+        S = np.eye(m)
+        for q, (lu, piv) in enumerate(factors):
+            mine = cluster[rows] == q
+            cq = np.unique(column[mine])
+            U = np.zeros((bstart[q + 1] - bstart[q], cq.size))
+            U[local[rows[mine]], np.searchsorted(cq, column[mine])] = vals[mine]
+            Z = la.lu_solve((lu, piv), U, check_finite=False) if cq.size else U
+            at = np.flatnonzero(cluster[self._cols] == q)  # coupling columns inside q
+            S[np.ix_(at, cq)] += Z[local[self._cols[at]]]
+            z.append(Z.ravel())
+            z_start.append(z_start[-1] + Z.size)
+            zcols.append(cq)
+            zcol_start.append(zcol_start[-1] + cq.size)
+        self._z = (
+            np.concatenate(z),
+            np.array(z_start[:-1], dtype=np.int64),
+            np.concatenate(zcols).astype(np.int64),
+            np.array(zcol_start, dtype=np.int64),
+        )
+        lu, piv = _factor_dense(S.ravel(), -1)
+        self._S = (
+            lu.ravel(),
+            np.zeros(1, np.int64),
+            piv.astype(np.int64),
+            np.array([0, m]),
+            np.arange(m),
+        )
 
     def solve(self, b: np.ndarray) -> np.ndarray:
         """A^-1 b for b (6N,), float64."""
-        y = self._blocks(b.astype(self._dtype)).astype(np.float64)
+        y = np.empty(b.size)
+        cluster_solve(*self._blocks, np.ascontiguousarray(b, np.float64), y)
         if self._cols.size:
-            y -= self._Z @ la.lu_solve(self._S, y[self._cols], check_finite=False)
+            v = np.empty(self._cols.size)
+            cluster_solve(*self._S, y[self._cols], v)
+            z, z_start, zcols, zcol_start = self._z
+            cluster_correct(z, z_start, zcols, zcol_start, self._blocks[3], self._blocks[4], v, y)
         return y
+
+
+def _factor_dense(flat: np.ndarray, q: int) -> tuple[np.ndarray, np.ndarray]:
+    """LAPACK's LU (C-ordered factors, 0-based pivots) of the square block ``flat``."""
+    n = math.isqrt(flat.size)
+    with warnings.catch_warnings():  # a zero pivot is reported just below
+        warnings.simplefilter("ignore", la.LinAlgWarning)
+        lu, piv = la.lu_factor(flat.reshape(n, n), overwrite_a=True, check_finite=False)
+    if not np.all(np.diagonal(lu)):
+        raise np.linalg.LinAlgError(f"cluster {q} of the implicit matrix is singular")
+    return np.ascontiguousarray(lu), piv
 
 
 class LinearlyImplicit:

@@ -154,3 +154,53 @@ def split_clusters(indptr, indices, data, cluster, local, bstart):  # pragma: no
                 rows[e], cols[e], vals[e] = i, j, data[p]
                 e += 1
     return blocks, offset, rows, cols, vals
+
+
+@nb.njit(parallel=True, **_JIT)
+def cluster_solve(lu, lu_start, piv, bstart, dofs, b, out):  # pragma: no cover - compiled
+    """out[dofs of q] = B_q^-1 b[dofs of q] for every cluster q, from LAPACK's getrf of
+    each B_q: ``lu`` the packed factors (block q row-major at lu[lu_start[q]:], n_q x n_q,
+    n_q = bstart[q + 1] - bstart[q]), ``piv`` its row interchanges (0-based, at
+    piv[bstart[q]:]), ``dofs`` the unknowns of the clusters in order.  Sums in float64
+    whatever the factors' precision."""
+    for q in nb.prange(bstart.size - 1):
+        n, lo, base = bstart[q + 1] - bstart[q], bstart[q], lu_start[q]
+        x = np.empty(n)
+        for i in range(n):
+            x[i] = b[dofs[lo + i]]
+        for i in range(n):
+            p = piv[lo + i]
+            if p != i:
+                x[i], x[p] = x[p], x[i]
+        for i in range(n):
+            s = x[i]
+            row = base + i * n
+            for j in range(i):
+                s -= lu[row + j] * x[j]
+            x[i] = s
+        for i in range(n - 1, -1, -1):
+            s = x[i]
+            row = base + i * n
+            for j in range(i + 1, n):
+                s -= lu[row + j] * x[j]
+            x[i] = s / lu[row + i]
+        for i in range(n):
+            out[dofs[lo + i]] = x[i]
+
+
+@nb.njit(parallel=True, **_JIT)
+def cluster_correct(z, z_start, zcols, zcol_start, bstart, dofs, w, out):  # pragma: no cover
+    """out[dofs of q] -= Z_q w[zcols of q] for every cluster q: Z_q (n_q x m_q, row-major at
+    z[z_start[q]:]) the cluster's part of the Woodbury columns, zcols[zcol_start[q]:
+    zcol_start[q + 1]] which of w they multiply."""
+    for q in nb.prange(bstart.size - 1):
+        n, lo = bstart[q + 1] - bstart[q], bstart[q]
+        c0, m = zcol_start[q], zcol_start[q + 1] - zcol_start[q]
+        if m == 0:
+            continue
+        for i in range(n):
+            s = 0.0
+            row = z_start[q] + i * m
+            for k in range(m):
+                s += z[row + k] * w[zcols[c0 + k]]
+            out[dofs[lo + i]] -= s
