@@ -397,7 +397,7 @@ def test_a_step_map_past_minus_one_is_caught_and_the_substep_shortened():
     dt, steps = 5e-6, 60
     ends = {}
     for wobble in (np.inf, 1e-3):
-        stepper = LinearlyImplicit(block=16, merge=8, wobble=wobble)
+        stepper = LinearlyImplicit(block=16, merge=8, first_merge=8, wobble=wobble)
         state, t = State(data["X"].copy(), data["D"].copy(), np.zeros((0, 3))), float(data["t"])
         for _ in range(steps):
             state = stepper(model, state, t, dt)
@@ -408,6 +408,26 @@ def test_a_step_map_past_minus_one_is_caught_and_the_substep_shortened():
     assert unwatched.rejected > 0
     assert watched.rejected == 0 and watched.h < dt
     assert ends[1e-3][1] < 0.15  # shear/stretch strain stays that of the bundle
+
+
+def test_clusters_grow_before_the_substep_shortens():
+    """The same tight bundle with blocks of 16 in clusters of 4 blocks: the first failed
+    substep (within ten steps) grows the clusters instead of halving the step, and with 16
+    blocks of 16 the run goes on at 5 us, where clusters held at 8 blocks take substeps down
+    to 6e-7 s (the test above)."""
+    data = np.load(Path(__file__).parent / "data" / "fig8_tight_bundle.npz")
+    cfg = {"scene": {"layout": "ring", "n": 4}, "discretization": {"ds": 0.03, "eps_over_ds": 3.5}}
+    model = Model(build_scene_from(to_config(cfg)), "float32")
+    dt, steps = 5e-6, 60
+    stepper = LinearlyImplicit(block=16, first_merge=4, merge=32)
+    state, t = State(data["X"].copy(), data["D"].copy(), np.zeros((0, 3))), float(data["t"])
+    for _ in range(steps):
+        state = stepper(model, state, t, dt)
+        t += dt
+    model.loads(state.X, state.D, t)
+    assert stepper._merge >= 16 and stepper.h == dt
+    assert stepper.accepted == steps and stepper.rejected <= 2
+    assert np.abs(model.sigma).max() < 0.15
 
 
 def test_a_checkpoint_keeps_the_shortened_substep_so_a_resume_repeats_the_run(tmp_path):

@@ -12,7 +12,3 @@ discretization:
 solver:
   dt: 1.0e-5
   precision: float32
-  # clusters of up to 16 blocks of 32 nodes: in a tight bundle the coarse rods' contacts
-  # span more blocks than 8 can hold (Fig. 8 at 0.545 s: 6225 substeps in 5 ms with 8, the
-  # nominal 500 with 16, 1.6x less wall; docs/stability.md, "Clusters in a bundle")
-  merge: 16

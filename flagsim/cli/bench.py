@@ -348,6 +348,7 @@ def implicit_step_map(model, X: np.ndarray, D: np.ndarray, t: float, dt: float, 
     between refreshes (``kw``: LinearlyImplicit's settings)."""
     from flagsim.dynamics.implicit import LinearlyImplicit, _moved
 
+    kw.setdefault("first_merge", kw.get("merge", 16))  # clusters as asked, not grown
     stepper = LinearlyImplicit(**kw)
     stepper._prepare(model)
     start = State(X, D, np.zeros((0, 3)))

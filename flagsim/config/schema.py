@@ -149,10 +149,11 @@ class SolverConfig:
     # flagella in a tight bundle at 5 us, 8 and 16 do not (docs/stability.md, "Contact")
     block: int = 32
     refresh: int = 50  # implicit: steps between refreshes of its Jacobian and factorization
-    # implicit: most blocks in one cluster of the implicit mobility (blocks of different
-    # flagella within 3 eps merge); 8 keeps four flagella in a tight bundle at 5 us without
-    # shortening the step, 4 does not (docs/stability.md, "Clusters in a bundle")
-    merge: int = 8
+    # implicit: most blocks one cluster of the implicit mobility may hold (blocks of
+    # different flagella within 3 eps merge).  Clusters start at 4 blocks and grow, 2x at a
+    # time, where the step map goes past -1, before the substep is halved: four flagella in
+    # a tight bundle need 8-16 (docs/stability.md, "Clusters in a bundle")
+    merge: int = 16
     tolerance: float = 1.0e-4  # adaptive: local position error allowed per substep, um
     # precision of the regularized Stokes sums: float64 | float32 (about 2x faster kernel;
     # the state and the rod mechanics stay float64).  resolution=paper and quick (the

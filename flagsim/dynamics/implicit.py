@@ -32,15 +32,17 @@ Step control.  A substep whose factorization is singular, whose solution is not 
 or which moves a point by more than ``max_move`` x eps or turns a triad by more than
 ``max_turn`` rad (far past any physical motion in one step, and past the at most D_m < eps
 by which a contact pushes two points apart; the signature of a diverging step) is
-rejected: the state is kept and the substep halves.  Before that, a step map gone unstable
-shows as a sawtooth in time: the point velocities zigzag from substep to substep, the
-zigzag growing geometrically (:meth:`LinearlyImplicit._watch`); once it has grown
-``wobble_steps`` in a row the substep halves too, the step kept (the mode is still ~1e-3
-eps).  Which substeps are stable is found this way, not predicted: it depends on how the
-flagella touch, and not even monotonically on h (Fig. 8's ring zigzags at 2.5e-6 s as its
-flagella first touch, 0.151 s, and not at 5e-6 s; in the tight bundle at 0.25 s, the other
-way round).  A shortened substep is held for ``hold`` substeps, then doubles, up to dt;
-below dt / 2^``max_halvings`` the run stops (:class:`BlowupError`).
+rejected: the state is kept and the substep retried (below).  Before that, a step map
+gone unstable shows as a sawtooth in time: the point velocities zigzag from substep to
+substep, the zigzag growing geometrically (:meth:`LinearlyImplicit._watch`); once it has
+grown ``wobble_steps`` in a row the clusters grow (twice the blocks each, up to ``merge``)
+or, at that cap, the substep halves, the step kept (the mode is still ~1e-3 eps); a
+rejected substep does the same.  Which substeps are stable is found this way, not
+predicted: it depends on how the flagella touch, and not even monotonically on h (Fig.
+8's ring zigzags at 2.5e-6 s as its flagella first touch, 0.151 s, and not at 5e-6 s; in
+the tight bundle at 0.25 s, the other way round).  A shortened substep is held for
+``hold`` substeps, then doubles, up to dt, and grown clusters halve after as many; below
+dt / 2^``max_halvings`` the run stops (:class:`BlowupError`).
 Steps that saturate instead of diverging are the blow-up guard's to catch
 (flagsim.simulation.guard).
 """
@@ -215,10 +217,11 @@ class LinearlyImplicit:
     to ``merge`` blocks.  Both were set by the step map's eigenvalues (docs/stability.md):
     four flagella in a tight bundle (Fig. 8 at 0.316 s) need blocks of 32 (16: -1.33), and
     where Fig. 12's outer flagella cross near the central one a cluster must hold 128 nodes
-    (64: -1.03).  Clusters of 4 blocks hold the tight bundle only just: from Fig. 8's bundle
-    at 0.44 s they shorten the substep to 6e-7 s for a while (1489 substeps in 2 ms of 5e-6
-    s) and one round-off apart they are rejected 15-46 times, where 8 blocks take the 400
-    substeps of 5e-6 s; hence ``merge`` 8 (docs/stability.md, "Clusters in a bundle").
+    (64: -1.03).  Clusters start at ``first_merge`` blocks and grow to ``merge``
+    (:meth:`_remedy`) where the step map goes past -1: from Fig. 8's bundle at 0.44 s,
+    clusters held at 4 blocks shortened the substep to 6e-7 s (1489 substeps in 2 ms of
+    5e-6 s), held at 8 to 8e-8 s on one trajectory (1020), grown from 4 to 16 they took 454
+    (docs/stability.md, "Clusters in a bundle").
     ``h`` (s) is the substep in force (inf: the loop's dt); it is saved in checkpoints.
     Counters since this process started: ``accepted`` and ``rejected`` substeps and
     ``factorizations``.
@@ -229,7 +232,8 @@ class LinearlyImplicit:
         block: int = 32,
         refresh: int = 50,
         reach: float = 3.0,
-        merge: int = 8,
+        merge: int = 16,
+        first_merge: int = 4,
         max_update: int = 24,
         max_move: float = 2.0,
         max_turn: float = 1.0,
@@ -243,6 +247,9 @@ class LinearlyImplicit:
         self.refresh = refresh
         self.reach = reach
         self.merge = merge
+        self.first_merge = min(first_merge, merge)
+        self._merge = self.first_merge  # blocks a cluster may hold now
+        self._merged_for = 0  # accepted substeps since clusters last grew
         self.max_update = max_update
         self.max_move = max_move
         self.max_turn = max_turn
@@ -272,7 +279,7 @@ class LinearlyImplicit:
 
     def _factor(self, model: Model, state: State, h: float) -> None:
         sc = model.scene
-        cap = self.merge * self.block
+        cap = self._merge * self.block
         members, cstart = clusters(sc, state.X, self.block, self.reach * sc.eps, cap)
         cluster = np.empty(sc.n_nodes, dtype=np.int64)
         cluster[members] = np.repeat(np.arange(cstart.size - 1), np.diff(cstart))
@@ -417,6 +424,8 @@ class LinearlyImplicit:
         m = {
             "h": np.float64(self.h),
             "held_for": np.int64(self._held_for),
+            "merge": np.int64(self._merge),
+            "merged_for": np.int64(self._merged_for),
             "wobble": np.float64(self._wobble),
             "growing": np.int64(self._growing),
         }
@@ -429,6 +438,8 @@ class LinearlyImplicit:
         """Take up :meth:`memory` from a checkpoint."""
         self.h = float(memory.get("h", math.inf))
         self._held_for = int(memory.get("held_for", 0))
+        self._merge = int(memory.get("merge", self.first_merge))
+        self._merged_for = int(memory.get("merged_for", 0))
         self._wobble = float(memory.get("wobble", 0.0))
         self._growing = int(memory.get("growing", 0))
         self._rate = memory.get("rate")
@@ -457,6 +468,18 @@ class LinearlyImplicit:
         self._rate = rate
         return self._growing >= self.wobble_steps
 
+    def _remedy(self, h: float, t: float, dt: float) -> None:
+        """The step map is past -1 here, or a substep failed: first let clusters hold twice
+        as many blocks (up to ``merge``; refactored at once), and only at that cap halve
+        the substep.  Bigger clusters cost more a factorization (Fig. 8's bundle: 8 blocks
+        1.4-1.7x the wall of 4 a step), so they are taken where needed, not always, and
+        halve again after ``hold`` substeps."""
+        if self._merge < self.merge:
+            self._merge, self._merged_for, self._growing = min(2 * self._merge, self.merge), 0, 0
+            self._lu = None
+        else:
+            self._shorten(h, t, dt)
+
     def _shorten(self, h: float, t: float, dt: float) -> None:
         self.h, self._held_for, self._growing = h / 2, 0, 0
         if self.h < dt / 2**self.max_halvings:
@@ -483,10 +506,10 @@ class LinearlyImplicit:
             if dq is None:
                 self.rejected += 1
                 self._lu = None
-                self._shorten(h, t, dt)
+                self._remedy(h, t, dt)
                 continue
             if self._watch(dq, h, model.scene.eps):
-                self._shorten(h, t, dt)  # the mode is still small: keep this substep
+                self._remedy(h, t, dt)  # the mode is still small: keep this substep
             state = _moved(model, state, dq, h, U, t + h)
             t += h
             self.accepted += 1
@@ -494,6 +517,10 @@ class LinearlyImplicit:
                 self._held_for += 1
                 if self._held_for >= self.hold:
                     self.h, self._held_for = 2 * self.h, 0
+            if self._merge > self.first_merge:
+                self._merged_for += 1
+                if self._merged_for >= self.hold:  # taken up at the next refresh
+                    self._merge, self._merged_for = self._merge // 2, 0
         return state
 
 

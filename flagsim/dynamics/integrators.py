@@ -15,13 +15,13 @@ def make_stepper(
     first_step: float,
     block: int = 32,
     refresh: int = 50,
-    merge: int = 8,
+    merge: int = 16,
 ) -> Stepper:
     """The stepper named ``integrator``.
 
     ``adaptive`` starts at ``first_step`` (s) with local error ``tolerance`` (um, eps the blob);
-    ``implicit`` keeps the mobility within clusters of up to ``merge`` blocks of ``block``
-    nodes and refreshes its Jacobian every ``refresh`` steps.
+    ``implicit`` keeps the mobility within clusters of blocks of ``block`` nodes, grown up
+    to ``merge`` blocks where needed, and refreshes its Jacobian every ``refresh`` steps.
     """
     if integrator == "adaptive":
         return Adaptive(tolerance, first_step, eps)
