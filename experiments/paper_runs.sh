@@ -8,9 +8,7 @@
 #   bash experiments/paper_runs.sh fig12_v5   # one
 cd "$(dirname "$0")/.."
 declare -A RUNS=(
-  # Figs. 8-9, four flagella, to 1 s; its clusters capped at 8 blocks since 0.44 s (fixed
-  # at 4 before), so it resumes with that cap (experiments/README.md)
-  [fig8_v5]="experiment=fig8 solver.merge=8"
+  [fig8_v5]="experiment=fig8"                      # Figs. 8-9, four flagella, to 1 s
   [fig12_v5]="experiment=fig12"                    # Figs. 12 and 14, to 1.2 s
   [fig8_n2]="experiment=fig8 scene.n=2"            # Fig. 9, two flagella
   [fig8_n3]="experiment=fig8 scene.n=3"            # Fig. 9, three flagella

@@ -140,6 +140,10 @@ def _comparable(config_yaml: str) -> dict:
     c.get("output", {}).pop("progress", None)
     c.get("output", {}).pop("flush_every", None)
     solver = c.get("solver", {})
+    # the cap on the implicit clusters' growth decides only how a substep in trouble is
+    # remedied (more implicit or a shorter substep), as the stepper's other internal limits
+    # do: a long run may raise it when it resumes
+    solver.pop("merge", None)
     for key, integrator in _READ_ONLY_BY.items():
         if solver.get("integrator") != integrator:
             solver.pop(key, None)  # a default that changed since cannot change the run
@@ -149,7 +153,6 @@ def _comparable(config_yaml: str) -> dict:
 _READ_ONLY_BY = {
     "block": "implicit",
     "refresh": "implicit",
-    "merge": "implicit",
     "tolerance": "adaptive",
 }
 

@@ -201,8 +201,9 @@ def test_resume_ignores_the_keys_of_other_integrators(tmp_path):
 
 
 def test_a_resumed_run_may_flush_more_often_but_not_step_differently(tmp_path):
-    """How often frames reach the disk is I/O, not the run: a long run resumes with a new
-    ``output.flush_every``; a new output cadence is refused."""
+    """How often frames reach the disk is I/O, and the cap on the implicit clusters'
+    growth only how a step in trouble is remedied: a long run resumes with a new
+    ``output.flush_every`` and ``solver.merge``; a new output cadence is refused."""
     out = tmp_path / "r.h5"
     cfg = {**TINY, "output": {"every": 2e-4, "flush_every": 10}}
     flagsim.simulate(cfg, output=out)
@@ -212,3 +213,8 @@ def test_a_resumed_run_may_flush_more_often_but_not_step_differently(tmp_path):
     with pytest.raises(ConfigError, match=r"output\.every"):
         denser = {**cfg, "output": {"every": 1e-4}}
         flagsim.simulate({**denser, "t_end": 3e-3, "resume": True}, output=out)
+    implicit = {**cfg, "solver": {"integrator": "implicit", "dt": 2e-5, "merge": 8}}
+    flagsim.simulate(implicit, output=tmp_path / "i.h5")
+    raised = {**implicit, "solver": {**implicit["solver"], "merge": 16}}
+    ds = flagsim.simulate({**raised, "t_end": 2e-3, "resume": True}, output=tmp_path / "i.h5")
+    assert ds.attrs["complete"] == 1 and ds.sizes["time"] == 11
