@@ -179,7 +179,8 @@ def _resume_point(output: str | Path, config_yaml: str):
         changed = ", ".join(f"{k} = {a!r} there, {b!r} now" for k, a, b in _differences(was, now))
         raise ConfigError(
             f"cannot resume {output}: it was made with a different configuration ({changed}; "
-            "only t_end may change on resume): set those keys as they were, or start afresh"
+            "on resume only t_end, output.flush_every and solver.merge may change): set "
+            "those keys as they were, or start afresh"
         )
     return load_checkpoint(ckpt)
 
