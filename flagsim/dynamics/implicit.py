@@ -520,7 +520,7 @@ class LinearlyImplicit:
             if self._merge > self.first_merge:
                 self._merged_for += 1
                 if self._merged_for >= self.hold:  # taken up at the next refresh
-                    self._merge, self._merged_for = self._merge // 2, 0
+                    self._merge, self._merged_for = max(self._merge // 2, self.first_merge), 0
         return state
 
 
