@@ -96,3 +96,11 @@ def test_a_new_form_from_the_command_line_and_from_python(tmp_path):
     bad = {"polymorph": {"forms": {"w": {"pitch": 1.5, "radus": 0.3, "handedness": 2}}}}
     with pytest.raises(ConfigError, match=r"unknown key 'radus'.*\n.*radius is missing"):
         flagsim.simulate(bad)
+
+
+def test_step_convergence_refuses_an_output_interval_past_its_span(capsys):
+    from flagsim.cli.bench import main
+
+    with pytest.raises(SystemExit):
+        main(["step-convergence", "no/run", "--span", "0.002", "--every", "0.005"])
+    assert "longer than --span" in capsys.readouterr().err

@@ -792,6 +792,8 @@ def main(argv: list[str] | None = None) -> None:
     elif args.what == "step-map":
         print(_table(bench_step_map(args.run, args.state, args.dt, args.blocks)))
     elif args.what == "step-convergence":
+        if args.every > args.span:
+            p.error(f"--every {args.every} s is longer than --span {args.span} s: no tip to match")
         rows = bench_step_convergence(
             args.run, args.state, args.span, args.dts, args.every, args.overrides, args.euler
         )
