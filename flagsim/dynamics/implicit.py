@@ -438,7 +438,8 @@ class LinearlyImplicit:
         """Take up :meth:`memory` from a checkpoint."""
         self.h = float(memory.get("h", math.inf))
         self._held_for = int(memory.get("held_for", 0))
-        self._merge = int(memory.get("merge", self.first_merge))
+        # within this run's cap, which a resumed run may have lowered
+        self._merge = min(int(memory.get("merge", self.first_merge)), self.merge)
         self._merged_for = int(memory.get("merged_for", 0))
         self._wobble = float(memory.get("wobble", 0.0))
         self._growing = int(memory.get("growing", 0))
