@@ -88,7 +88,7 @@ def simulate(
     model = Model(scene, solver.precision)
     n_steps = round(config.t_end / dt)
     every = steps_between(config.output.every, dt)
-    spec = FrameSpec(scene, flux_disk(config, scene), triads=config.output.triads)
+    spec = FrameSpec(scene, flux_disk(config, scene), config.output.triads, stepper)
     attrs = run_attrs(config, scene, dt)
     state, step0 = model.initial_state(), 0
     if output is None:

@@ -426,7 +426,7 @@ def test_clusters_grow_before_the_substep_shortens():
         state = stepper(model, state, t, dt)
         t += dt
     model.loads(state.X, state.D, t)
-    assert stepper._merge >= 8 and stepper.h == dt
+    assert stepper.cluster_blocks >= 8 and stepper.h == dt
     assert stepper.accepted == steps and stepper.rejected <= 2
     assert np.abs(model.sigma).max() < 0.15
 

@@ -218,3 +218,25 @@ def test_a_resumed_run_may_flush_more_often_but_not_step_differently(tmp_path):
     raised = {**implicit, "solver": {**implicit["solver"], "merge": 16}}
     ds = flagsim.simulate({**raised, "t_end": 2e-3, "resume": True}, output=tmp_path / "i.h5")
     assert ds.attrs["complete"] == 1 and ds.sizes["time"] == 11
+
+
+def test_the_stepper_counts_of_a_resumed_run_go_on_from_its_checkpoint(tmp_path):
+    """Each frame records the implicit stepper's substeps, rejections, factorizations,
+    substep and cluster size; they count the whole run, so a run resumed from its
+    checkpoint records what the uninterrupted one does."""
+    cfg = {
+        **TINY,
+        "solver": {"integrator": "implicit", "dt": 2e-5},
+        "output": {"every": 2e-4, "flush_every": 1},
+    }
+    whole = flagsim.simulate({**cfg, "t_end": 2e-3}, output=tmp_path / "whole.h5")
+    flagsim.simulate(cfg, output=tmp_path / "half.h5")
+    resumed = flagsim.simulate({**cfg, "t_end": 2e-3, "resume": True}, output=tmp_path / "half.h5")
+    steps = np.diff(whole.substeps.values)
+    assert (steps >= 10).all()  # every step of 2e-5 s one substep at least, 10 a frame
+    assert whole.substeps.values[-1] == whole.attrs["substeps_accepted"]
+    assert whole.factorizations.values[-1] == whole.attrs["factorizations"] >= 2
+    np.testing.assert_array_equal(resumed.substeps.values, whole.substeps.values)
+    np.testing.assert_array_equal(resumed.substeps_rejected.values, 0)
+    assert (whole.substep.values[1:] == 2e-5).all() and (whole.cluster_blocks.values == 4).all()
+    assert whole.substep.attrs["units"] == "s"

@@ -222,9 +222,9 @@ class LinearlyImplicit:
     clusters held at 4 blocks shortened the substep to 6e-7 s (1489 substeps in 2 ms of
     5e-6 s), held at 8 to 8e-8 s on one trajectory (1020), grown from 4 to 16 they took 454
     (docs/stability.md, "Clusters in a bundle").
-    ``h`` (s) is the substep in force (inf: the loop's dt); it is saved in checkpoints.
-    Counters since this process started: ``accepted`` and ``rejected`` substeps and
-    ``factorizations``.
+    ``h`` (s) is the substep in force (inf: the loop's dt) and ``cluster_blocks`` the blocks
+    a cluster may hold now.  Counters of the run (kept in checkpoints with ``h``: a resumed
+    run counts on): ``accepted`` and ``rejected`` substeps and ``factorizations``.
     """
 
     def __init__(
@@ -248,7 +248,7 @@ class LinearlyImplicit:
         self.reach = reach
         self.merge = merge
         self.first_merge = min(first_merge, merge)
-        self._merge = self.first_merge  # blocks a cluster may hold now
+        self.cluster_blocks = self.first_merge  # blocks a cluster may hold now
         self._merged_for = 0  # accepted substeps since clusters last grew
         self.max_update = max_update
         self.max_move = max_move
@@ -279,7 +279,7 @@ class LinearlyImplicit:
 
     def _factor(self, model: Model, state: State, h: float) -> None:
         sc = model.scene
-        cap = self._merge * self.block
+        cap = self.cluster_blocks * self.block
         members, cstart = clusters(sc, state.X, self.block, self.reach * sc.eps, cap)
         cluster = np.empty(sc.n_nodes, dtype=np.int64)
         cluster[members] = np.repeat(np.arange(cstart.size - 1), np.diff(cstart))
@@ -424,10 +424,13 @@ class LinearlyImplicit:
         m = {
             "h": np.float64(self.h),
             "held_for": np.int64(self._held_for),
-            "merge": np.int64(self._merge),
+            "merge": np.int64(self.cluster_blocks),
             "merged_for": np.int64(self._merged_for),
             "wobble": np.float64(self._wobble),
             "growing": np.int64(self._growing),
+            "accepted": np.int64(self.accepted),
+            "rejected": np.int64(self.rejected),
+            "factorizations": np.int64(self.factorizations),
         }
         for key in ("rate", "change"):
             if getattr(self, f"_{key}") is not None:
@@ -439,10 +442,12 @@ class LinearlyImplicit:
         self.h = float(memory.get("h", math.inf))
         self._held_for = int(memory.get("held_for", 0))
         # within this run's cap, which a resumed run may have lowered
-        self._merge = min(int(memory.get("merge", self.first_merge)), self.merge)
+        self.cluster_blocks = min(int(memory.get("merge", self.first_merge)), self.merge)
         self._merged_for = int(memory.get("merged_for", 0))
         self._wobble = float(memory.get("wobble", 0.0))
         self._growing = int(memory.get("growing", 0))
+        for key in ("accepted", "rejected", "factorizations"):
+            setattr(self, key, int(memory.get(key, 0)))
         self._rate = memory.get("rate")
         self._change = memory.get("change")
 
@@ -475,8 +480,9 @@ class LinearlyImplicit:
         the substep.  Bigger clusters cost more a factorization (Fig. 8's bundle: 8 blocks
         1.4-1.7x the wall of 4 a step), so they are taken where needed, not always, and
         halve again after ``hold`` substeps."""
-        if self._merge < self.merge:
-            self._merge, self._merged_for, self._growing = min(2 * self._merge, self.merge), 0, 0
+        if self.cluster_blocks < self.merge:
+            self.cluster_blocks = min(2 * self.cluster_blocks, self.merge)
+            self._merged_for, self._growing = 0, 0
             self._lu = None
         else:
             self._shorten(h, t, dt)
@@ -518,10 +524,11 @@ class LinearlyImplicit:
                 self._held_for += 1
                 if self._held_for >= self.hold:
                     self.h, self._held_for = 2 * self.h, 0
-            if self._merge > self.first_merge:
+            if self.cluster_blocks > self.first_merge:
                 self._merged_for += 1
                 if self._merged_for >= self.hold:  # taken up at the next refresh
-                    self._merge, self._merged_for = max(self._merge // 2, self.first_merge), 0
+                    self.cluster_blocks = max(self.cluster_blocks // 2, self.first_merge)
+                    self._merged_for = 0
         return state
 
 

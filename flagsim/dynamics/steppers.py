@@ -66,8 +66,8 @@ class Adaptive:
     ``h`` (s) is the substep the next call starts with; it is saved in checkpoints
     (:meth:`memory`) so that a resumed run repeats the uninterrupted one.  A substep pushed
     below 1e-4 of the first one stops the run (:class:`BlowupError`) rather than crawl.
-    ``accepted`` and ``rejected`` count the substeps since this process started (a resumed
-    run counts afresh).
+    ``accepted`` and ``rejected`` count the run's substeps (kept in checkpoints: a resumed
+    run counts on).
     """
 
     def __init__(self, tolerance: float, first_step: float, eps: float):
@@ -80,12 +80,18 @@ class Adaptive:
 
     def memory(self) -> dict[str, np.ndarray]:
         """What a checkpoint keeps so that a resumed run repeats this one."""
-        return {"h": np.float64(self.h)}
+        return {
+            "h": np.float64(self.h),
+            "accepted": np.int64(self.accepted),
+            "rejected": np.int64(self.rejected),
+        }
 
     def recall(self, memory: dict[str, np.ndarray]) -> None:
         """Take up :meth:`memory` from a checkpoint."""
         if "h" in memory:
             self.h = float(memory["h"])
+        self.accepted = int(memory.get("accepted", 0))
+        self.rejected = int(memory.get("rejected", 0))
 
     def _error(self, a: State, b: State) -> float:
         dx = np.abs(a.X - b.X).max(initial=0.0)

@@ -15,12 +15,35 @@ from flagsim.model.scene import Scene, hook_segments
 
 ENERGY_KINDS = ("bend", "twist", "shear", "stretch")
 
+# stepper attribute -> (variable, dtype, attrs); counts are of the whole run, resumes included
+STEPPER_COUNTS = {
+    "accepted": ("substeps", "i8", {"long_name": "substeps taken since the run started"}),
+    "rejected": (
+        "substeps_rejected",
+        "i8",
+        {"long_name": "substeps rejected (and retried) since the run started"},
+    ),
+    "factorizations": (
+        "factorizations",
+        "i8",
+        {"long_name": "factorizations of the implicit matrix since the run started"},
+    ),
+    "h": ("substep", "f8", {"units": "s", "long_name": "substep in force (inf: the step dt)"}),
+    "cluster_blocks": (
+        "cluster_blocks",
+        "i8",
+        {"long_name": "blocks of nodes an implicit cluster may hold"},
+    ),
+}
+
 
 class FrameSpec:
     """Dataset layout of a scene and the frame computation."""
 
-    def __init__(self, scene: Scene, disk: Disk, triads: bool = False):
+    def __init__(self, scene: Scene, disk: Disk, triads: bool = False, stepper=None):
         self.scene = scene
+        # what the stepper did, where it keeps count (the adaptive and implicit ones)
+        self._stepper_keys = [k for k in STEPPER_COUNTS if hasattr(stepper, k)]
         self.disk = disk
         self.triads = triads
         self._quad = disk_quadrature(disk)
@@ -126,6 +149,9 @@ class FrameSpec:
                 "f8",
                 {"units": "um", "long_name": "passive tracer position"},
             )
+        for key in self._stepper_keys:
+            name, dtype, attrs = STEPPER_COUNTS[key]
+            v[name] = ((), dtype, attrs)
         return v
 
     def sizes(self) -> dict[str, int]:
@@ -171,6 +197,9 @@ class FrameSpec:
             out["polymorph"] = _pad(model.polymorph_state(), self._segs, fill=-1)
         if self.n_tracers:
             out["tracers"] = state.P.copy()
+        for key in self._stepper_keys:
+            name, dtype, _ = STEPPER_COUNTS[key]
+            out[name] = np.array(getattr(sim.stepper, key), dtype=dtype)
         return out
 
     def attrs(self) -> dict:
