@@ -390,13 +390,13 @@ def test_a_step_map_past_minus_one_is_caught_and_the_substep_shortened():
     """Blocks of 16 in Fig. 8's tight bundle (0.316 s) leave the step map at 5 us an
     eigenvalue of -1.33 (test above): unwatched, the mode grows until a substep moves a point
     by 2 eps and is rejected; watched, its growing velocity jump halves the substep while the
-    mode is still ~1e-3 eps, and the run goes on without a rejection."""
+    mode is still ~1e-2 eps, and the run goes on without a rejection."""
     data = np.load(Path(__file__).parent / "data" / "fig8_tight_bundle.npz")
     cfg = {"scene": {"layout": "ring", "n": 4}, "discretization": {"ds": 0.03, "eps_over_ds": 3.5}}
     model = Model(build_scene_from(to_config(cfg)), "float32")
     dt, steps = 5e-6, 60
     ends = {}
-    for wobble in (np.inf, 1e-3):
+    for wobble in (np.inf, LinearlyImplicit().wobble):
         stepper = LinearlyImplicit(block=16, merge=8, first_merge=8, wobble=wobble)
         state, t = State(data["X"].copy(), data["D"].copy(), np.zeros((0, 3))), float(data["t"])
         for _ in range(steps):
@@ -404,10 +404,10 @@ def test_a_step_map_past_minus_one_is_caught_and_the_substep_shortened():
             t += dt
         model.loads(state.X, state.D, t)
         ends[wobble] = (stepper, np.abs(model.sigma).max())
-    unwatched, watched = ends[np.inf][0], ends[1e-3][0]
+    (unwatched, _), (watched, strain) = ends.values()
     assert unwatched.rejected > 0
     assert watched.rejected == 0 and watched.h < dt
-    assert ends[1e-3][1] < 0.15  # shear/stretch strain stays that of the bundle
+    assert strain < 0.15  # shear/stretch strain stays that of the bundle
 
 
 def test_clusters_grow_before_the_substep_shortens():

@@ -239,7 +239,7 @@ class LinearlyImplicit:
         max_turn: float = 1.0,
         max_halvings: int = 10,
         max_stale_turn: float = 0.5,
-        wobble: float = 1e-3,
+        wobble: float = 1e-2,
         wobble_steps: int = 8,
         hold: int = 1000,
     ):
@@ -459,7 +459,10 @@ class LinearlyImplicit:
         A smooth solution's jump is ~1e-5 (a refresh or a new contact: < 1e-2, gone the
         next substep; a transient grows it without reversing); the mode of eigenvalue -1.16
         that blocks of 32 meet at 2.5e-6 s as Fig. 8's flagella first touch (0.151 s)
-        reverses every substep and grows 16 % a substep.
+        reverses every substep and grows 16 % a substep.  In the tight bundle (Fig. 8 at
+        0.545 s) contacts coming and going keep the jump near 1e-3, now and then growing
+        and reversing eight substeps in a row: watched from 1e-3, the substep halved there
+        for nothing (docs/stability.md, "False alarms"), hence ``wobble`` 1e-2.
         """
         rate = dq[:, :3] / h
         if self._rate is not None and self._rate.shape == rate.shape:
