@@ -314,51 +314,117 @@ def test_a_contact_after_the_factorization_is_added_exactly_by_a_low_rank_update
     np.testing.assert_allclose(got, expected, rtol=0, atol=1e-9 * np.abs(expected).max())
 
 
+def _cluster_matrix(model, state, h, block, merge, precision="float64"):
+    """The implicit matrix of ``state`` in clusters (no contact stiffness), as the stepper
+    assembles it: (blocks, offset, coupling, members, cstart)."""
+    from flagsim.dynamics.implicit import clusters
+    from flagsim.kernels.implicit import cluster_blocks
+
+    sc = model.scene
+    members, cstart = clusters(sc, state.X, block, 3 * sc.eps, merge * block)
+    stepper = LinearlyImplicit()
+    stepper._prepare(model)
+    offset = np.concatenate([[0], np.cumsum((6 * np.diff(cstart)) ** 2)])
+    blocks = np.zeros(offset[-1], dtype=precision)
+    none = np.zeros(sc.n_nodes + 1, dtype=np.int64)
+    coupling = cluster_blocks(
+        state.X, members, cstart, sc.owner, model.load_jacobian(state), none, none[:0],
+        np.zeros((0, 6, 6)), stepper._slip, stepper._held, h, sc.eps, sc.fluid.viscosity,
+        offset, blocks,
+    )  # fmt: skip
+    return blocks, offset, coupling, members, cstart, stepper
+
+
+def _as_sparse(blocks, offset, coupling, members, cstart):
+    import scipy.sparse as sp
+
+    rows, cols, vals = [coupling[0]], [coupling[1]], [coupling[2]]
+    for q in range(cstart.size - 1):
+        dofs = (6 * members[cstart[q] : cstart[q + 1], None] + np.arange(6)).ravel()
+        B = blocks[offset[q] : offset[q + 1]].reshape(dofs.size, dofs.size).T  # column-major
+        r, c = np.meshgrid(dofs, dofs, indexing="ij")
+        rows.append(r.ravel())
+        cols.append(c.ravel())
+        vals.append(B.ravel())
+    n = 6 * members.size
+    return sp.csr_matrix(
+        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), (n, n)
+    )
+
+
+def test_the_cluster_blocks_are_the_implicit_matrix():
+    """Two rods 0.3 um apart in blocks of 8 merged across rods: the dense blocks and the
+    coupling between clusters make I - h M_c J, with M_c the regularized mobility (slip on
+    the diagonal) of node pairs in one cluster, zero between clusters, and motor rows the
+    identity; built here from the pair mobility and the load Jacobian directly."""
+    model = _model({**SHORT, "scene": {"layout": "parallel", "separation": 0.3}})
+    sc, state, h = model.scene, model.initial_state(), 2e-5
+    model.rates(state, 0.0)
+    blocks, offset, coupling, members, cstart, stepper = _cluster_matrix(model, state, h, 8, 4)
+    assert (np.diff(cstart) > 8).any() and coupling[0].size > 0  # merged, and coupled
+    n = sc.n_nodes
+    cluster = np.empty(n, dtype=np.int64)
+    cluster[members] = np.repeat(np.arange(cstart.size - 1), np.diff(cstart))
+    M = np.zeros((6 * n, 6 * n))
+    P = np.empty((6, 6))
+    for i in range(n):
+        for k in np.flatnonzero(cluster == cluster[i]):
+            pair_mobility(*(state.X[i] - state.X[k]), sc.eps, sc.fluid.viscosity, P)
+            M[6 * i : 6 * i + 6, 6 * k : 6 * k + 6] = P
+        M[6 * i + np.arange(3), 6 * i + np.arange(3)] += stepper._slip[i]
+    J = np.zeros((6 * n, 6 * n))
+    Jb = model.load_jacobian(state)
+    for k in range(n):
+        for c in range(3):
+            j = k + c - 1
+            if 0 <= j < n and sc.owner[j] == sc.owner[k]:
+                J[6 * k : 6 * k + 6, 6 * j : 6 * j + 6] = Jb[k, c]
+    expected = np.eye(6 * n) - h * M @ J
+    held = np.repeat(stepper._held, 6)
+    expected[held] = np.eye(6 * n)[held]
+    got = _as_sparse(blocks, offset, coupling, members, cstart).toarray()
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12 * np.abs(expected).max())
+
+
 def test_the_cluster_factorization_solves_the_implicit_matrix_exactly():
     """Fig. 8's bundle in clusters of up to 16 blocks, several rods in one: the cluster
     blocks factored dense and the elastic coupling between clusters by Woodbury give the
-    sparse direct solution of A x = b, in float64 to round-off, in float32 to its digits."""
-    import scipy.sparse as sp
+    sparse direct solution of A x = b, in float64 to round-off, in float32 to its digits,
+    for one right-hand side and for several at once."""
     from scipy.sparse.linalg import spsolve
 
-    from flagsim.dynamics.implicit import ClusterLU, clusters
-    from flagsim.kernels.implicit import implicit_csr
+    from flagsim.dynamics.implicit import ClusterLU
 
     data = np.load(Path(__file__).parent / "data" / "fig8_bundle.npz")
     cfg = {"scene": {"layout": "ring", "n": 4}, "discretization": {"ds": 0.03, "eps_over_ds": 3.5}}
     model = Model(build_scene_from(to_config(cfg)))
-    sc, state = model.scene, State(data["X"], data["D"], np.zeros((0, 3)))
+    state = State(data["X"], data["D"], np.zeros((0, 3)))
     model.rates(state, float(data["t"]))
-    members, cstart = clusters(sc, state.X, 32, 3 * sc.eps, 16 * 32)
-    assert (np.diff(cstart) > 2 * 32).any()  # some cluster holds several rods' blocks
-    stepper = LinearlyImplicit()
-    stepper._prepare(model)
-    none = np.zeros(sc.n_nodes + 1, dtype=np.int64)
-    csr = implicit_csr(
-        state.X, members, cstart, sc.owner, model.load_jacobian(state), none,
-        none[:0], np.zeros((0, 6, 6)), stepper._slip, stepper._held, 5e-6, sc.eps,
-        sc.fluid.viscosity,
-    )  # fmt: skip
-    n = 6 * sc.n_nodes
-    A = sp.csr_matrix((csr[2], csr[1], csr[0]), shape=(n, n))
-    b = np.random.default_rng(1).standard_normal(n)
-    expected = spsolve(A.tocsc(), b)
+    b = np.random.default_rng(1).standard_normal((6 * model.scene.n_nodes, 2))
+    expected = None
     for precision, rtol in (("float64", 1e-10), ("float32", 1e-3)):
-        lu = ClusterLU(*csr, members, cstart, precision)
+        blocks, offset, coupling, members, cstart, _ = _cluster_matrix(
+            model, state, 5e-6, 32, 16, precision
+        )
+        assert (np.diff(cstart) > 2 * 32).any()  # some cluster holds several rods' blocks
+        if expected is None:
+            A = _as_sparse(blocks, offset, coupling, members, cstart)
+            expected = np.stack([spsolve(A.tocsc(), c) for c in b.T], axis=1)
+        lu = ClusterLU(blocks, offset, *coupling, members, cstart)
         assert lu._cols.size > 0  # the coupling columns are exercised
-        got = lu.solve(b)
-        assert np.abs(got - expected).max() < rtol * np.abs(expected).max()
+        scale = np.abs(expected).max()
+        assert np.abs(lu.solve(b) - expected).max() < rtol * scale
+        assert np.abs(lu.solve(b[:, 1]) - expected[:, 1]).max() < rtol * scale
 
 
 def test_a_singular_cluster_is_a_failed_step_not_a_wrong_one():
     from flagsim.dynamics.implicit import ClusterLU
 
     members, cstart = np.arange(2), np.array([0, 1, 2])
-    indptr = np.arange(13)  # a diagonal 12 x 12 with one zero
-    data = np.ones(12)
-    data[7] = 0.0
+    blocks = np.concatenate([np.eye(6).ravel(), np.diag([1.0, 0, 1, 1, 1, 1]).ravel()])
+    none = np.zeros(0, dtype=np.int64)
     with pytest.raises(np.linalg.LinAlgError, match="cluster 1"):
-        ClusterLU(indptr, np.arange(12), data, members, cstart)
+        ClusterLU(blocks, np.array([0, 36, 72]), none, none, np.zeros(0), members, cstart)
 
 
 def test_new_contact_pairs_are_found_whatever_their_order():

@@ -58,9 +58,13 @@ import scipy.linalg as la
 from flagsim.dynamics.rhs import Model, State
 from flagsim.dynamics.steppers import BlowupError
 from flagsim.kernels.contact import close_pairs
-from flagsim.kernels.implicit import cluster_correct, cluster_solve, implicit_csr, split_clusters
+from flagsim.kernels.implicit import (
+    cluster_blocks,
+    cluster_correct,
+    cluster_solve,
+    contact_columns,
+)
 from flagsim.kernels.rod import corotate, rotate_frames
-from flagsim.kernels.stokes import pair_mobility
 from flagsim.model.scene import Scene
 
 
@@ -116,40 +120,37 @@ def _root(parent: np.ndarray, i: int) -> int:
 
 
 class ClusterLU:
-    """A = I - h M_c J (CSR arrays) factored cluster by cluster: :meth:`solve` gives A^-1 b.
+    """A = I - h M_c J factored cluster by cluster: :meth:`solve` gives A^-1 b.
 
     M_c couples nodes only within a cluster, so A is block diagonal by cluster but for the
     rod's elastic coupling across a cluster's two ends, a few columns (6 per node a
-    cluster's rows reach outside it).  Each cluster's block B_q is factored dense (LAPACK,
-    in ``precision``) and the coupling columns U by the Woodbury identity,
-    A^-1 b = y - Z S^-1 y[c], y = B^-1 b, Z = B^-1 U, S = I + Z[c] (c the coupling
-    columns; Z and S in float64, each column of Z kept only in the cluster it touches).
-    The solves are Numba loops over the clusters (no BLAS call a step: BLAS threads left
-    spinning after one slow down the flow sums that follow).  Against a sparse LU of the
-    same A: the same solution to 1e-12 in float64; in float32 the dense blocks' within ~1e-4
-    of float64's, far inside the step's own error.  Raises numpy.linalg.LinAlgError if a
-    block is singular.
+    cluster's rows reach outside it).  Each cluster's block B_q (``blocks``, flat,
+    column-major at ``offset[q]``, as :func:`flagsim.kernels.implicit.cluster_blocks` writes
+    it) is factored dense in place by LAPACK, in the blocks' precision, and the coupling
+    entries (COO ``rows``, ``cols``, ``vals``) by the Woodbury identity, A^-1 b = y - Z S^-1
+    y[c], y = B^-1 b, Z = B^-1 U, S = I + Z[c] (c the coupling columns; Z and S in float64,
+    each column of Z kept only in the cluster it touches).  The solves are Numba loops over
+    the clusters (no BLAS call a step: BLAS threads left spinning after one slow down the
+    flow sums that follow).  Against a dense solve of the same A: the same solution to
+    1e-10 in float64; in float32 the dense blocks' within ~1e-4 of float64's, far inside the
+    step's own error.  Raises numpy.linalg.LinAlgError if a block is singular.
     """
 
-    def __init__(self, indptr, indices, data, members, cstart, precision: str = "float64"):
-        n = indptr.size - 1
+    def __init__(self, blocks, offset, rows, cols, vals, members, cstart):
+        n = 6 * members.size
         bstart = 6 * cstart
         dofs = (6 * members[:, None] + np.arange(6)).ravel()
         cluster = np.empty(n, dtype=np.int64)
         cluster[dofs] = np.repeat(np.arange(cstart.size - 1), np.diff(bstart))
         local = np.empty(n, dtype=np.int64)
         local[dofs] = np.arange(n) - np.repeat(bstart[:-1], np.diff(bstart))
-        dtype = np.dtype(precision)
-        blocks, offset, rows, cols, vals = split_clusters(
-            indptr, indices, data.astype(dtype), cluster, local, bstart
-        )
-        factors = [
-            _factor_dense(blocks[offset[q] : offset[q + 1]], q) for q in range(bstart.size - 1)
+        pivots = [
+            _factor_dense(blocks[offset[q] : offset[q + 1]], q) for q in range(offset.size - 1)
         ]
         self._blocks = (
-            np.concatenate([lu.ravel() for lu, _ in factors]).astype(dtype),
+            blocks,
             offset,
-            np.concatenate([piv for _, piv in factors]).astype(np.int64),
+            np.concatenate(pivots).astype(np.int64),
             bstart,
             dofs,
         )
@@ -160,16 +161,18 @@ class ClusterLU:
         # Z_q = B_q^-1 U_q over the coupling columns that cluster q's rows hold
         z, z_start, zcols, zcol_start = [], [0], [], [0]
         S = np.eye(m)
-        for q, (lu, piv) in enumerate(factors):
+        for q, piv in enumerate(pivots):
             mine = cluster[rows] == q
             cq = np.unique(column[mine])
             U = np.zeros((bstart[q + 1] - bstart[q], cq.size))
             U[local[rows[mine]], np.searchsorted(cq, column[mine])] = vals[mine]
-            Z = la.lu_solve((lu, piv), U, check_finite=False) if cq.size else U
+            if cq.size:
+                lu = blocks[offset[q] : offset[q + 1]].reshape(piv.size, piv.size).T
+                U = la.lu_solve((lu, piv), U, check_finite=False)
             at = np.flatnonzero(cluster[self._cols] == q)  # coupling columns inside q
-            S[np.ix_(at, cq)] += Z[local[self._cols[at]]]
-            z.append(Z.ravel())
-            z_start.append(z_start[-1] + Z.size)
+            S[np.ix_(at, cq)] += U[local[self._cols[at]]]
+            z.append(U.ravel())
+            z_start.append(z_start[-1] + U.size)
             zcols.append(cq)
             zcol_start.append(zcol_start[-1] + cq.size)
         self._z = (
@@ -178,36 +181,36 @@ class ClusterLU:
             np.concatenate(zcols).astype(np.int64),
             np.array(zcol_start, dtype=np.int64),
         )
-        lu, piv = _factor_dense(S.ravel(), -1)
-        self._S = (
-            lu.ravel(),
-            np.zeros(1, np.int64),
-            piv.astype(np.int64),
-            np.array([0, m]),
-            np.arange(m),
-        )
+        S = S.T.ravel()  # column-major, as the blocks
+        piv = _factor_dense(S, -1).astype(np.int64)
+        self._S = (S, np.zeros(1, np.int64), piv, np.array([0, m]), np.arange(m))
 
     def solve(self, b: np.ndarray) -> np.ndarray:
-        """A^-1 b for b (6N,), float64."""
-        y = np.empty(b.size)
-        cluster_solve(*self._blocks, np.ascontiguousarray(b, np.float64), y)
+        """A^-1 b for b (6N,) or (6N, k), float64."""
+        b2 = np.ascontiguousarray(b.reshape(b.shape[0], -1), np.float64)
+        y = np.empty_like(b2)
+        cluster_solve(*self._blocks, b2, y)
         if self._cols.size:
-            v = np.empty(self._cols.size)
+            v = np.empty((self._cols.size, b2.shape[1]))
             cluster_solve(*self._S, y[self._cols], v)
             z, z_start, zcols, zcol_start = self._z
             cluster_correct(z, z_start, zcols, zcol_start, self._blocks[3], self._blocks[4], v, y)
-        return y
+        return y.reshape(b.shape)
 
 
-def _factor_dense(flat: np.ndarray, q: int) -> tuple[np.ndarray, np.ndarray]:
-    """LAPACK's LU (C-ordered factors, 0-based pivots) of the square block ``flat``."""
+def _factor_dense(flat: np.ndarray, q: int) -> np.ndarray:
+    """LAPACK's LU of the square block ``flat`` (column-major), in place; its pivots
+    (0-based)."""
     n = math.isqrt(flat.size)
+    a = flat.reshape(n, n).T  # column-major: LAPACK factors it without a copy
     with warnings.catch_warnings():  # a zero pivot is reported just below
         warnings.simplefilter("ignore", la.LinAlgWarning)
-        lu, piv = la.lu_factor(flat.reshape(n, n), overwrite_a=True, check_finite=False)
+        lu, piv = la.lu_factor(a, overwrite_a=True, check_finite=False)
+    if not np.shares_memory(lu, flat):
+        a[...] = lu
     if not np.all(np.diagonal(lu)):
         raise np.linalg.LinAlgError(f"cluster {q} of the implicit matrix is singular")
-    return np.ascontiguousarray(lu), piv
+    return piv
 
 
 class LinearlyImplicit:
@@ -234,7 +237,7 @@ class LinearlyImplicit:
         reach: float = 3.0,
         merge: int = 16,
         first_merge: int = 4,
-        max_update: int = 24,
+        max_update: int = 96,
         max_move: float = 2.0,
         max_turn: float = 1.0,
         max_halvings: int = 10,
@@ -285,7 +288,10 @@ class LinearlyImplicit:
         cluster[members] = np.repeat(np.arange(cstart.size - 1), np.diff(cstart))
         J = model.load_jacobian(state)
         xstart, xcol, xblock = _contact_cross_blocks(model, state.X, cluster)
-        indptr, indices, data = implicit_csr(
+        sizes = 6 * np.diff(cstart)
+        offset = np.concatenate([[0], np.cumsum(sizes**2)]).astype(np.int64)
+        blocks = np.zeros(offset[-1], dtype=model.precision)
+        coupling = cluster_blocks(
             state.X,
             members,
             cstart,
@@ -299,6 +305,8 @@ class LinearlyImplicit:
             h,
             sc.eps,
             sc.fluid.viscosity,
+            offset,
+            blocks,
         )
         self.factorizations += 1
         self._h_factored = h
@@ -309,7 +317,7 @@ class LinearlyImplicit:
         self._pairs_factored = np.unique(_pair_keys(model.pairs, sc.n_nodes))
         self._update = None  # rank-one terms for contacts since the factorization
         try:
-            self._lu = ClusterLU(indptr, indices, data, members, cstart, model.precision)
+            self._lu = ClusterLU(blocks, offset, *coupling, members, cstart)
         except np.linalg.LinAlgError:  # exactly singular: a failed step
             self._lu = None
 
@@ -330,56 +338,61 @@ class LinearlyImplicit:
         factorization, as the factorization itself would: for a pair within one cluster
         J gains -k w w^T, w = (e at i, -e at j), and A the rank-one term h k (M_c w) w^T;
         for a pair across clusters, each point's own block gains -k e e^T (two terms).  The
-        solve takes them by the Woodbury identity.  A refresh costs 0.13 s on Fig. 8's
-        bundle, where new points touch every ~15 steps; a term costs one solve (2.5 ms)
-        when it comes and nothing after.  Past ``max_update`` terms, a refresh instead.
+        solve takes them by the Woodbury identity.  In Fig. 8's tight bundle (0.545 s,
+        clusters of 16 blocks) new pairs come most steps, ~1.3 terms a step; a refresh there
+        costs ~1 s, the terms of a step one solve of all their columns together (~20 ms,
+        clusters they do not reach skipped) when they come and nothing after.  Past
+        ``max_update`` terms, a refresh instead (at 24, 21 of 29 refreshes in 400 steps).
         """
         sc = model.scene
         members, cstart, cluster = self._cluster_of
-        terms = []  # (k, [(node, force direction)])
-        for i, j in new:
-            if self._held[i] or self._held[j]:
-                continue
-            e = state.X[i] - state.X[j]
-            e /= np.linalg.norm(e)
-            k = sc.contact.stiffness * 0.5 * (sc.ds_node[i] + sc.ds_node[j]) / sc.contact.distance
-            if cluster[i] == cluster[j]:
-                terms.append((k, [(i, e), (j, -e)]))
-            else:
-                terms += [(k, [(i, e)]), (k, [(j, e)])]
+        i, j = new[~(self._held[new[:, 0]] | self._held[new[:, 1]])].T
+        e = state.X[i] - state.X[j]
+        e /= np.linalg.norm(e, axis=1)[:, None]
+        k = sc.contact.stiffness * 0.5 * (sc.ds_node[i] + sc.ds_node[j]) / sc.contact.distance
+        # a pair within a cluster is one term (forces e at i, -e at j), across two (e on each)
+        same, apart = cluster[i] == cluster[j], cluster[i] != cluster[j]
+        none, zero = np.full(apart.sum(), -1), np.zeros((apart.sum(), 3))
+        nodes = np.concatenate(  # (terms, 2): the nodes a term's force acts on, -1 none
+            [np.stack(p, 1) for p in ((i[same], j[same]), (i[apart], none), (j[apart], none))]
+        )
+        dirs = np.concatenate(  # (terms, 2, 3): its direction on each
+            [np.stack(p, 1) for p in ((e[same], -e[same]), (e[apart], zero), (e[apart], zero))]
+        )
+        ks = np.concatenate([k[same], k[apart], k[apart]])
         old = 0 if self._update is None else self._update[0].shape[0]
-        if old + len(terms) > self.max_update:
+        if old + ks.size > self.max_update:
             self._factor(model, state, h)
             return
         self._covered[new.ravel()] = True
         self._pairs_factored = np.union1d(self._pairs_factored, _pair_keys(new, sc.n_nodes))
-        if not terms:
+        if not ks.size:
             return
-        V = np.zeros((len(terms), 6 * sc.n_nodes))
-        U = np.zeros((6 * sc.n_nodes, len(terms)))
-        P = np.empty((6, 6))
-        for q, (k, forces) in enumerate(terms):
-            for n, f in forces:
-                V[q, 6 * n : 6 * n + 3] = f
-                c = cluster[n]
-                for a in members[cstart[c] : cstart[c + 1]]:
-                    if not self._held[a]:
-                        dx = state.X[a] - state.X[n]
-                        pair_mobility(dx[0], dx[1], dx[2], sc.eps, sc.fluid.viscosity, P)
-                        U[6 * a : 6 * a + 6, q] += h * k * (P[:, :3] @ f)
-                U[6 * n : 6 * n + 3, q] += h * k * self._slip[n] * f
+        V = np.zeros((ks.size, sc.n_nodes, 6))
+        for p in range(2):
+            on = nodes[:, p] >= 0
+            V[np.flatnonzero(on), nodes[on, p], :3] = dirs[on, p]
+        V = V.reshape(ks.size, -1)
+        U = np.zeros((6 * sc.n_nodes, ks.size))
+        contact_columns(
+            state.X, members, cstart, cluster, self._held, self._slip, nodes, dirs, h * ks,
+            sc.eps, sc.fluid.viscosity, U,
+        )  # fmt: skip
         ref = np.where(self._covered[:, None, None], state.D, self._D_factored)
-        Z = np.stack([self._apply_inverse(state.D, ref, u) for u in U.T], axis=1)
+        Z = self._apply_inverse(state.D, ref, U)
         if self._update is not None:
             V = np.vstack([self._update[0], V])
             Z = np.hstack([self._update[1], Z])
         self._update = (V, Z, np.linalg.inv(np.eye(V.shape[0]) + V @ Z))
 
     def _apply_inverse(self, D: np.ndarray, ref: np.ndarray, b: np.ndarray) -> np.ndarray:
-        """(R (I - h M_c J)_factored^-1 R^T) b for b (6N,), R each node's turn since then."""
-        local = corotate(D, ref, b.reshape(-1, 6), True)
-        x = self._lu.solve(local.ravel())
-        return corotate(D, ref, x.reshape(-1, 6), False).ravel()
+        """(R (I - h M_c J)_factored^-1 R^T) b for b (6N,) or (6N, k), R each node's turn
+        since then."""
+        cols = b.reshape(b.shape[0], -1).T
+        local = np.stack([corotate(D, ref, c.reshape(-1, 6), True).ravel() for c in cols], 1)
+        x = self._lu.solve(local)
+        out = [corotate(D, ref, c.reshape(-1, 6), False).ravel() for c in x.T]
+        return np.stack(out, axis=1).reshape(b.shape)
 
     def _solve(self, model: Model, state: State, t: float, h: float, scheduled: bool):
         """Increments (N, 6) and tracer velocities of one substep, or None if it fails."""

@@ -1,4 +1,4 @@
-"""The sparse matrix of the linearly implicit step, A = I - h M_c J (pure Numba on arrays).
+"""The matrix of the linearly implicit step, A = I - h M_c J, and its solves (pure Numba).
 
 M_c is the regularized mobility (slip on its diagonal) kept only within clusters: disjoint
 sets of nodes (blocks of consecutive nodes of one rod, merged with the blocks of other rods
@@ -7,7 +7,9 @@ definite, so M_c is too, which is what keeps the step stable (a band or a distan
 M is indefinite).  J is the load Jacobian: block-tridiagonal along each rod
 (:func:`flagsim.kernels.rod.load_jacobian`) plus "extra" 6 x 6 blocks between nodes of
 different rods (contact pairs within one cluster).  Unknowns are ordered node by node as
-(dX: 3, dtheta: 3); the matrix comes out in CSR form.
+(dX: 3, dtheta: 3).  A is block diagonal by cluster but for the rod's elastic coupling
+across a cluster's ends: :func:`cluster_blocks` writes the dense blocks for LAPACK and the
+coupling apart, :func:`cluster_solve` and :func:`cluster_correct` solve with the factors.
 """
 
 from __future__ import annotations
@@ -40,58 +42,67 @@ def _column_nodes(members, lo, hi, n, owner, xstart, xcol, seen):  # pragma: no 
     return np.sort(cols)
 
 
-@nb.njit(**_JIT)
-def implicit_csr(
-    X, members, cstart, owner, J, xstart, xcol, xblock, slip, held, h, eps, mu
+@nb.njit(parallel=True, **_JIT)
+def cluster_blocks(
+    X, members, cstart, owner, J, xstart, xcol, xblock, slip, held, h, eps, mu, offset, blocks
 ):  # pragma: no cover - compiled
-    """A = I - h M_c J in CSR form (indptr, indices, data), columns sorted, no duplicates.
+    """A = I - h M_c J by cluster: each cluster's diagonal block dense, what couples them COO.
 
-    Cluster q holds nodes members[cstart[q]:cstart[q + 1]].  J (N, 3, 6, 6): J[k, c] is
-    d(g, m)_k / d(X, theta)_{k+c-1}; extras: for row node k, entries xstart[k]:xstart[k + 1]
-    of xcol (column node) and xblock (6, 6).  slip (N,) um/(s g um s-2); rows of ``held``
-    nodes are the identity (their increment is prescribed).
+    Cluster q holds nodes members[cstart[q]:cstart[q + 1]], its block (n_q = 6 x its nodes
+    unknowns, in that order) is written column-major (LAPACK's order, factored in place)
+    into ``blocks`` at offset[q], in the precision of ``blocks``.  J (N, 3, 6, 6): J[k, c]
+    is d(g, m)_k / d(X, theta)_{k+c-1}; extras: for row node k, entries xstart[k]:xstart[k +
+    1] of xcol (column node, in k's cluster) and xblock (6, 6).  slip (N,) um/(s g um s-2);
+    rows of ``held`` nodes are the identity (their increment is prescribed).  Returns the
+    entries whose row and column lie in different clusters (the rod's elastic coupling
+    across a cluster's ends) as rows, cols, vals (float64).  M_c is summed pair by pair as
+    it is used, never stored.
     """
     n = X.shape[0]
     nq = cstart.size - 1
-    seen = np.zeros(n, dtype=np.bool_)
-    width = np.zeros(n, dtype=np.int64)  # column nodes of each node's rows
+    cluster = np.empty(n, dtype=np.int64)
+    place = np.empty(n, dtype=np.int64)  # a node's place in its cluster
     for q in range(nq):
-        m = _column_nodes(members, cstart[q], cstart[q + 1], n, owner, xstart, xcol, seen).size
         for a in range(cstart[q], cstart[q + 1]):
-            width[members[a]] = 1 if held[members[a]] else m
-    indptr = np.zeros(6 * n + 1, dtype=np.int64)
-    for i in range(n):
-        for r in range(6):
-            indptr[6 * i + r + 1] = indptr[6 * i + r] + (1 if held[i] else 6 * width[i])
-    indices = np.empty(indptr[-1], dtype=np.int64)
-    data = np.zeros(indptr[-1])
-    P = np.empty((6, 6))
+            cluster[members[a]] = q
+            place[members[a]] = a - cstart[q]
+    seen = np.zeros(n, dtype=np.bool_)
+    cols_of = []
+    coo = np.zeros(n + 1, dtype=np.int64)  # each row node's first coupling entry
+    for q in range(nq):
+        cols = _column_nodes(members, cstart[q], cstart[q + 1], n, owner, xstart, xcol, seen)
+        cols_of.append(cols)
+        outside = 0
+        for j in cols:
+            if cluster[j] != q:
+                outside += 1
+        for a in range(cstart[q], cstart[q + 1]):
+            i = members[a]
+            coo[i + 1] = 0 if held[i] else 36 * outside
+    coo = np.cumsum(coo)
+    rows = np.empty(coo[-1], dtype=np.int64)
+    cols_out = np.empty(coo[-1], dtype=np.int64)
+    vals = np.empty(coo[-1])
     for q in range(nq):
         lo, nc = cstart[q], cstart[q + 1] - cstart[q]
-        cols = _column_nodes(members, lo, lo + nc, n, owner, xstart, xcol, seen)
+        cols = cols_of[q]
         where = np.full(n, -1, dtype=np.int64)  # small scenes: cheap next to the products
         where[cols] = np.arange(cols.size)
-        M = np.empty((6 * nc, 6 * nc))
-        for a in range(nc):
-            ia = members[lo + a]
-            for b in range(nc):
-                ib = members[lo + b]
-                pair_mobility(
-                    X[ia, 0] - X[ib, 0], X[ia, 1] - X[ib, 1], X[ia, 2] - X[ib, 2], eps, mu, P
-                )
-                M[6 * a : 6 * a + 6, 6 * b : 6 * b + 6] = P
-            for r in range(3):
-                M[6 * a + r, 6 * a + r] += slip[ia]
-        for a in range(nc):
+        size, base = 6 * nc, offset[q]
+        for a in nb.prange(nc):
             i = members[lo + a]
             if held[i]:
                 for r in range(6):
-                    indices[indptr[6 * i + r]] = 6 * i + r
-                    data[indptr[6 * i + r]] = 1.0
+                    blocks[base + (6 * a + r) * size + 6 * a + r] = 1.0
                 continue
+            P = np.empty((6, 6))
             row = np.zeros((6, 6 * cols.size))  # -h (M J) for this node's six rows
             for b in range(nc):
                 k = members[lo + b]
+                pair_mobility(X[i, 0] - X[k, 0], X[i, 1] - X[k, 1], X[i, 2] - X[k, 2], eps, mu, P)
+                if b == a:
+                    for r in range(3):
+                        P[r, r] += slip[i]
                 for c in range(3 + xstart[k + 1] - xstart[k]):
                     if c < 3:
                         j = k + c - 1
@@ -104,103 +115,138 @@ def implicit_csr(
                     col0 = 6 * where[j]
                     for r in range(6):
                         for t in range(6):
-                            mrt = -h * M[6 * a + r, 6 * b + t]
+                            mrt = -h * P[r, t]
                             for s in range(6):
                                 row[r, col0 + s] += mrt * blk[t, s]
             for r in range(6):
                 row[r, 6 * where[i] + r] += 1.0
-                p = indptr[6 * i + r]
-                for cj in range(cols.size):
-                    for s in range(6):
-                        indices[p] = 6 * cols[cj] + s
-                        data[p] = row[r, 6 * cj + s]
-                        p += 1
-    return indptr, indices, data
+            e = coo[i]
+            for cj in range(cols.size):
+                j = cols[cj]
+                inside = cluster[j] == q
+                for t in range(6):
+                    for r in range(6):
+                        v = row[r, 6 * cj + t]
+                        if inside:
+                            blocks[base + (6 * place[j] + t) * size + 6 * a + r] = v
+                        else:
+                            rows[e], cols_out[e], vals[e] = 6 * i + r, 6 * j + t, v
+                            e += 1
+    return rows, cols_out, vals
 
 
 @nb.njit(**_JIT)
-def split_clusters(indptr, indices, data, cluster, local, bstart):  # pragma: no cover
-    """A (CSR) split into its clusters' dense diagonal blocks and what couples them.
-
-    ``cluster`` and ``local`` (6N,) give each unknown's cluster and its place in that
-    cluster's block, of n_q = bstart[q + 1] - bstart[q] unknowns.  Returns the flat
-    ``blocks`` (block q, n_q x n_q row-major, at blocks[offset[q]:offset[q + 1]]),
-    ``offset``, and the entries between clusters (row in one, column in another) as COO
-    rows, cols, vals.
-    """
-    nq = bstart.size - 1
-    offset = np.zeros(nq + 1, dtype=np.int64)
-    for q in range(nq):
-        size = bstart[q + 1] - bstart[q]
-        offset[q + 1] = offset[q] + size * size
-    blocks = np.zeros(offset[-1], dtype=data.dtype)
-    between = 0
-    for i in range(indptr.size - 1):
-        for p in range(indptr[i], indptr[i + 1]):
-            if cluster[indices[p]] != cluster[i]:
-                between += 1
-    rows = np.empty(between, dtype=np.int64)
-    cols = np.empty(between, dtype=np.int64)
-    vals = np.empty(between, dtype=data.dtype)
-    e = 0
-    for i in range(indptr.size - 1):
-        q = cluster[i]
-        size = bstart[q + 1] - bstart[q]
-        for p in range(indptr[i], indptr[i + 1]):
-            j = indices[p]
-            if cluster[j] == q:
-                blocks[offset[q] + local[i] * size + local[j]] = data[p]
-            else:
-                rows[e], cols[e], vals[e] = i, j, data[p]
-                e += 1
-    return blocks, offset, rows, cols, vals
+def contact_columns(
+    X, members, cstart, cluster, held, slip, nodes, dirs, hk, eps, mu, U
+):  # pragma: no cover - compiled
+    """U[:, q] += hk[q] (M_c + slip) w_q for contact terms q: w_q the unit forces dirs[q, p]
+    (3,) on nodes[q, p] (p = 0, 1; -1 for none), M_c the mobility within each node's
+    cluster (members[cstart[c]:cstart[c + 1]]), rows of ``held`` nodes left zero."""
+    P = np.empty((6, 6))
+    for q in range(nodes.shape[0]):
+        for p in range(2):
+            k = nodes[q, p]
+            if k < 0:
+                continue
+            c = cluster[k]
+            for m in range(cstart[c], cstart[c + 1]):
+                a = members[m]
+                if held[a]:
+                    continue
+                pair_mobility(X[a, 0] - X[k, 0], X[a, 1] - X[k, 1], X[a, 2] - X[k, 2], eps, mu, P)
+                for r in range(6):
+                    acc = 0.0
+                    for s in range(3):
+                        acc += P[r, s] * dirs[q, p, s]
+                    U[6 * a + r, q] += hk[q] * acc
+            for s in range(3):
+                U[6 * k + s, q] += hk[q] * slip[k] * dirs[q, p, s]
 
 
 @nb.njit(parallel=True, **_JIT)
 def cluster_solve(lu, lu_start, piv, bstart, dofs, b, out):  # pragma: no cover - compiled
-    """out[dofs of q] = B_q^-1 b[dofs of q] for every cluster q, from LAPACK's getrf of
-    each B_q: ``lu`` the packed factors (block q row-major at lu[lu_start[q]:], n_q x n_q,
-    n_q = bstart[q + 1] - bstart[q]), ``piv`` its row interchanges (0-based, at
-    piv[bstart[q]:]), ``dofs`` the unknowns of the clusters in order.  Sums in float64
-    whatever the factors' precision."""
+    """out[dofs of q] = B_q^-1 b[dofs of q] for every cluster q, for the columns of b and out
+    (6N, k), from LAPACK's getrf of each B_q: ``lu`` the packed factors (block q
+    column-major at lu[lu_start[q]:], n_q x n_q, n_q = bstart[q + 1] - bstart[q]), ``piv``
+    its row interchanges (0-based, at piv[bstart[q]:]), ``dofs`` the unknowns of the
+    clusters in order.  Column by column (contiguous in the factors), the k right-hand sides
+    together.  Sums in float64 whatever the factors' precision."""
+    k = b.shape[1]
     for q in nb.prange(bstart.size - 1):
         n, lo, base = bstart[q + 1] - bstart[q], bstart[q], lu_start[q]
-        x = np.empty(n)
+        x = np.empty((n, k))
         for i in range(n):
             x[i] = b[dofs[lo + i]]
+        if not x.any():  # a contact's column reaches a few clusters: the rest solve to 0
+            for i in range(n):
+                out[dofs[lo + i]] = 0.0
+            continue
         for i in range(n):
             p = piv[lo + i]
             if p != i:
-                x[i], x[p] = x[p], x[i]
-        for i in range(n):
-            s = x[i]
-            row = base + i * n
-            for j in range(i):
-                s -= lu[row + j] * x[j]
-            x[i] = s
-        for i in range(n - 1, -1, -1):
-            s = x[i]
-            row = base + i * n
-            for j in range(i + 1, n):
-                s -= lu[row + j] * x[j]
-            x[i] = s / lu[row + i]
+                for c in range(k):
+                    x[i, c], x[p, c] = x[p, c], x[i, c]
+        if k == 1:  # a step's solve
+            v = x[:, 0].copy()
+            _substitute(lu, base, n, v)
+            x[:, 0] = v
+        else:
+            _substitute_many(lu, base, n, x)
         for i in range(n):
             out[dofs[lo + i]] = x[i]
 
 
+@nb.njit(**_JIT)
+def _substitute(lu, base, n, x):  # pragma: no cover - compiled
+    """x <- U^-1 L^-1 x, the factors column-major at lu[base:].  The sweeps run over
+    slices, which Numba knows contiguous and vectorizes (2.3x the indexed loops)."""
+    for j in range(n):  # L y = x, unit diagonal
+        xj, seg, rest = x[j], lu[base + j * n + j + 1 : base + j * n + n], x[j + 1 :]
+        for i in range(seg.size):
+            rest[i] -= seg[i] * xj
+    for j in range(n - 1, -1, -1):  # U z = y
+        x[j] /= lu[base + j * n + j]
+        xj, seg, head = x[j], lu[base + j * n : base + j * n + j], x[:j]
+        for i in range(j):
+            head[i] -= seg[i] * xj
+
+
+@nb.njit(**_JIT)
+def _substitute_many(lu, base, n, x):  # pragma: no cover - compiled
+    """The columns of x (n, k) <- U^-1 L^-1 x, the factors read once for all of them."""
+    k = x.shape[1]
+    for j in range(n):
+        seg = lu[base + j * n + j + 1 : base + j * n + n]
+        for i in range(seg.size):
+            f = seg[i]
+            for c in range(k):
+                x[j + 1 + i, c] -= f * x[j, c]
+    for j in range(n - 1, -1, -1):
+        d = lu[base + j * n + j]
+        for c in range(k):
+            x[j, c] /= d
+        seg = lu[base + j * n : base + j * n + j]
+        for i in range(j):
+            f = seg[i]
+            for c in range(k):
+                x[i, c] -= f * x[j, c]
+
+
 @nb.njit(parallel=True, **_JIT)
 def cluster_correct(z, z_start, zcols, zcol_start, bstart, dofs, w, out):  # pragma: no cover
-    """out[dofs of q] -= Z_q w[zcols of q] for every cluster q: Z_q (n_q x m_q, row-major at
-    z[z_start[q]:]) the cluster's part of the Woodbury columns, zcols[zcol_start[q]:
-    zcol_start[q + 1]] which of w they multiply."""
+    """out[dofs of q] -= Z_q w[zcols of q] for every cluster q and each column of w (m, k)
+    and out (6N, k): Z_q (n_q x m_q, row-major at z[z_start[q]:]) the cluster's part of the
+    Woodbury columns, zcols[zcol_start[q]:zcol_start[q + 1]] which rows of w they multiply."""
+    k = w.shape[1]
     for q in nb.prange(bstart.size - 1):
         n, lo = bstart[q + 1] - bstart[q], bstart[q]
         c0, m = zcol_start[q], zcol_start[q + 1] - zcol_start[q]
         if m == 0:
             continue
         for i in range(n):
-            s = 0.0
             row = z_start[q] + i * m
-            for k in range(m):
-                s += z[row + k] * w[zcols[c0 + k]]
-            out[dofs[lo + i]] -= s
+            for c in range(k):
+                s = 0.0
+                for e in range(m):
+                    s += z[row + e] * w[zcols[c0 + e], c]
+                out[dofs[lo + i], c] -= s
