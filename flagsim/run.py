@@ -20,7 +20,7 @@ from flagsim.simulation.diagnostics import FrameSpec
 from flagsim.simulation.guard import BlowupGuard
 from flagsim.simulation.loop import Simulation, steps_between
 from flagsim.simulation.output import MemoryWriter, NetCDFWriter, load_checkpoint
-from flagsim.simulation.progress import Progress, interactive
+from flagsim.simulation.progress import Progress, ProgressLog, interactive
 
 
 def check_time_step(
@@ -121,6 +121,8 @@ def simulate(
     show = config.output.progress if config.output.progress is not None else interactive()
     if show:
         callbacks.append(Progress(max(1, n_steps // 500), n_steps * dt))
+    else:  # a line in the log at each batch written
+        callbacks.append(ProgressLog(every * config.output.flush_every, n_steps * dt))
     sim = Simulation(model, stepper, dt, n_steps, state, step0=step0, callbacks=callbacks)
     sim.run()
     if output is None:

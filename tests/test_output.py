@@ -240,3 +240,17 @@ def test_the_stepper_counts_of_a_resumed_run_go_on_from_its_checkpoint(tmp_path)
     np.testing.assert_array_equal(resumed.substeps_rejected.values, 0)
     assert (whole.substep.values[1:] == 2e-5).all() and (whole.cluster_blocks.values == 4).all()
     assert whole.substep.attrs["units"] == "s"
+
+
+def test_a_run_without_a_progress_bar_logs_its_pace_at_each_batch(tmp_path, caplog):
+    cfg = {
+        **TINY,
+        "solver": {"integrator": "implicit", "dt": 2e-5},
+        "output": {"every": 2e-4, "flush_every": 2, "progress": False},
+    }
+    with caplog.at_level("INFO", logger="flagsim"):
+        flagsim.simulate(cfg, output=tmp_path / "r.h5")
+    lines = [r.getMessage() for r in caplog.records if "per simulated s" in r.getMessage()]
+    assert len(lines) == 3  # batches end at 0.4 and 0.8 ms, and the run at 1 ms
+    assert lines[1].startswith("t = 0.0008 s of 0.001 s") and "20 substeps" in lines[1]
+    assert lines[2].startswith("t = 0.001 s of 0.001 s") and "10 substeps" in lines[2]

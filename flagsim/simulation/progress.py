@@ -1,9 +1,11 @@
-"""Progress bar over simulated time (tqdm), shown on interactive terminals only."""
+"""Progress: a bar over simulated time (tqdm) on interactive terminals, else log lines."""
 
 from __future__ import annotations
 
+import logging
 import os
 import sys
+import time
 
 from tqdm import tqdm
 
@@ -33,3 +35,27 @@ class Progress:
 
     def finish(self, sim) -> None:
         self._bar.close()
+
+
+class ProgressLog:
+    """Every ``every`` steps log the simulated time reached and the wall time it took, so a
+    long run in the background shows its pace (and, with an implicit stepper, its
+    substeps) in the job's log."""
+
+    def __init__(self, every: int, t_end: float):
+        self.every = every
+        self.t_end = t_end
+        self._log = logging.getLogger("flagsim")
+        self._last = None  # (wall, simulated time, substeps)
+
+    def __call__(self, sim) -> None:
+        now, substeps = time.perf_counter(), getattr(sim.stepper, "accepted", None)
+        if self._last is not None and sim.t > self._last[1]:
+            wall, t, before = self._last
+            pace = (now - wall) / (sim.t - t)
+            extra = "" if substeps is None else f", {substeps - before} substeps"
+            self._log.info(
+                f"t = {sim.t:.6g} s of {self.t_end:.6g} s: {now - wall:.0f} s wall for the last "
+                f"{sim.t - t:.3g} s ({pace:.3g} s per simulated s{extra})"
+            )
+        self._last = (now, sim.t, substeps)
