@@ -19,7 +19,7 @@ import itertools
 import numpy as np
 import xarray as xr
 
-from flagsim.analysis.metrics import tip_distances
+from flagsim.analysis.metrics import BUNDLE_UM, MEET_UM, summary, tip_distances
 
 
 def closest_points(X: np.ndarray, s: np.ndarray) -> tuple[float, str]:
@@ -70,6 +70,10 @@ def table(
     return "\n".join(lines)
 
 
+def _mean(flux: np.ndarray) -> str:
+    return f"{flux.mean():.2f} um^3/s" if flux.size else "-"
+
+
 def main(argv: list[str] | None = None) -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("result")
@@ -79,8 +83,30 @@ def main(argv: list[str] | None = None) -> None:
     a = p.parse_args(argv)
     other = xr.open_dataset(a.against, engine="h5netcdf").load() if a.against else None
     with xr.open_dataset(a.result, engine="h5netcdf") as ds:
-        print(table(ds.load(), a.every, other, a.to))
-        print(f"\ncomplete: {ds.attrs.get('complete')}, stop: {ds.attrs.get('stop_reason', '')}")
+        ds = ds.load()
+    print(table(ds, a.every, other, a.to))
+    print("\n" + footer(ds))
+
+
+def footer(ds: xr.Dataset) -> str:
+    """When the flagella first met and when the bundle was complete (the definitions of
+    flagsim.analysis.metrics), the mean flux before and after, and how the run ended."""
+    row, t, flux = summary(ds), ds.time.values, ds.flux.values
+    done = row["bundle_complete_s"]
+    before = flux[t < row["bundle_onset_s"]] if np.isfinite(row["bundle_onset_s"]) else flux
+    after = flux[t >= done] if np.isfinite(done) else flux[:0]
+    lines = [
+        f"first meeting (points within {MEET_UM} um): {row['bundle_onset_s']:.3f} s; "
+        f"bundle complete (every pair of tips within {BUNDLE_UM} um): {done:.3f} s",
+        f"mean flux before the first meeting (t = 0 left out) {_mean(before[1:])}; from "
+        f"completion on {_mean(after)} ({after.size} frames)",
+        f"run complete: {ds.attrs.get('complete')}, stop: {ds.attrs.get('stop_reason', '')}",
+    ]
+    return "\n".join(lines)
+
+
+def _mean(flux: np.ndarray) -> str:
+    return f"{flux.mean():.2f} um^3/s" if flux.size else "-"
 
 
 if __name__ == "__main__":

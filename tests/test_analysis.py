@@ -136,3 +136,33 @@ def test_the_bundling_table_gives_fig14s_tip_distances_to_the_central_flagellum(
     to_centre = np.array(first.strip(" |").split("|")[-1].split(), float)
     assert to_centre.shape == (3,)
     np.testing.assert_allclose(to_centre, 2.45, atol=0.006)  # printed to 0.01 um
+
+
+def test_the_bundling_footer_reads_first_meeting_and_completion_off_the_tips():
+    """Three frames of Fig. 12's layout made up: apart, then two flagella 0.1 um apart (met),
+    then every tip within 0.1 um (complete): the footer gives those times and the flux from
+    completion on."""
+    import importlib.util
+    from pathlib import Path
+
+    import xarray as xr
+
+    import flagsim
+
+    cfg = {"scene": {"layout": "central"}, "t_end": 0.0, "discretization": {"ds": 0.1}}
+    one = flagsim.simulate({**cfg, "solver": {"integrator": "euler", "dt": 1e-6}})
+    ds = xr.concat([one, one, one], dim="time").assign_coords(time=[0.0, 0.1, 0.2])
+    X, tip = ds.X.values.copy(), ds.tip.values.copy()
+    X[1, 1] = X[1, 0] + [0.1, 0.0, 0.0]
+    X[2, 1:] = X[2, :1] + [0.1, 0.0, 0.0]
+    tip[1, 1] = tip[1, 0] + [0.1, 0.0, 0.0]
+    tip[2, 1:] = tip[2, :1] + [0.1, 0.0, 0.0]
+    ds = ds.assign(X=(ds.X.dims, X), tip=(ds.tip.dims, tip), flux=("time", [0.0, 5.0, 7.0]))
+    script = Path(__file__).parents[1] / "experiments" / "bundling.py"
+    spec = importlib.util.spec_from_file_location("bundling", script)
+    bundling = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bundling)
+    text = bundling.footer(ds)
+    assert "0.2 um): 0.100 s" in text and "0.5 um): 0.200 s" in text
+    assert "before the first meeting (t = 0 left out) -" in text
+    assert "from completion on 7.00 um^3/s (1 frames)" in text
