@@ -239,6 +239,22 @@ def coarse_run(tmp_path_factory) -> str:
     return str(run)
 
 
+def test_flux_disks_at_a_runs_checkpoint_include_the_runs_own_disk(coarse_run):
+    """`flagsim-bench flux-disks`: at height 0 the disk of the run's own radius gives the
+    flux of the run's last frame (its checkpoint), recomputed from the state alone."""
+    import xarray as xr
+
+    from flagsim.cli.bench import bench_flux_disks
+
+    rows = bench_flux_disks(coarse_run, None, [0.5, 1.0], [-1.0, 0.0])
+    with xr.open_dataset(Path(coarse_run) / "result.h5", engine="h5netcdf") as ds:
+        last = float(ds.flux.values[-1])
+        assert ds.attrs["flux_disk_radius_um"] == 1.0
+    assert [r["height_um"] for r in rows] == [-1.0, 0.0] and rows[1]["t_s"] == pytest.approx(1e-3)
+    assert rows[1]["radius_1_um"] == pytest.approx(last, rel=1e-9)
+    assert last > 0 and rows[0]["radius_1_um"] != rows[1]["radius_1_um"]
+
+
 def test_the_step_map_tells_a_stable_block_from_an_unstable_one(coarse_run):
     """`flagsim-bench step-map` at a run's checkpoint: at 30 x Euler's limit blocks of 2
     nodes (predicted gain 2.6) amplify a perturbation, blocks of 16 do not,

@@ -10,6 +10,8 @@
     flagsim-bench speedup           # wall time per simulated second, implicit against Euler
     flagsim-bench integrators       # error against cost of Euler and Heun
     flagsim-bench step-map RUN      # does a step amplify perturbations at RUN's state?
+    flagsim-bench step-convergence RUN  # RUN's stepper at several steps from its state
+    flagsim-bench flux-disks RUN    # the flux through disks of several sizes at RUN's state
 
 Prints a Markdown table of medians over repeats; docs/performance.md quotes it.
 """
@@ -386,6 +388,35 @@ def _run_state(run: str, state_path: str | None, precision: str | None, override
     data = np.load(state_path or checkpoint_path(f"{run}/result.h5"))
     t = float(data["t"]) if "t" in data.files else int(data["step"]) * config.solver.dt
     return config, model, data["X"], data["D"], t
+
+
+def bench_flux_disks(
+    run: str, state_path: str | None, radii: list[float], heights: list[float]
+) -> list[dict]:
+    """The flux (um^3/s) through disks of several radii (um) at several heights (um along
+    the normal from the run's own disk), all normal to it and centred on its axis, at a
+    run's checkpoint or at a state: where a disk is put decides what "the flux" of several
+    flagella is (docs/results.md)."""
+    import h5py
+
+    from flagsim.dynamics.rhs import State
+    from flagsim.hydro import Disk, disk_flux
+
+    _, model, X, D, t = _run_state(run, state_path, None)
+    sc = model.scene
+    model.energy(State(X, D, np.zeros((0, 3))), t)  # the loads of this state, as a frame's
+    with h5py.File(f"{run}/result.h5", "r") as f:
+        centre, normal = np.asarray(f.attrs["flux_disk_center_um"]), f.attrs["flux_disk_normal"]
+    rows = []
+    for h in heights:
+        row = {"t_s": t, "height_um": h}
+        for r in radii:
+            disk = Disk(tuple(centre + h * np.asarray(normal)), tuple(normal), r)
+            row[f"radius_{r:g}_um"] = disk_flux(
+                disk, X, model.g, model.m, sc.eps, sc.fluid.viscosity
+            )
+        rows.append(row)
+    return rows
 
 
 def bench_step_map(run: str, state_path: str | None, dt: float, blocks: list[int]) -> list[dict]:
@@ -768,6 +799,19 @@ def main(argv: list[str] | None = None) -> None:
     sc.add_argument("--every", type=float, default=5e-3, help="output interval, s")
     sc.add_argument("--euler", action="store_true", help="also the paper's Euler, 1e-7 s")
     sc.add_argument("overrides", nargs="*", help="config changes, e.g. solver.refresh=100")
+    fd = sub.add_parser(
+        "flux-disks", help="flux through disks of several radii and heights at a run's state"
+    )
+    fd.add_argument("run", help="a job directory (its .hydra/config.yaml gives the scene)")
+    fd.add_argument("--state", help="an .npz with X, D, t (default: the run's checkpoint)")
+    fd.add_argument("--radii", type=float, nargs="+", default=[0.5, 1.0, 2.0, 3.0, 5.0])
+    fd.add_argument(
+        "--heights",
+        type=float,
+        nargs="+",
+        default=[-4.0, -2.0, 0.0, 2.0],
+        help="um along the normal from the run's disk (0: its own)",
+    )
     sub.add_parser("integrators", help="error against cost of Euler and Heun")
     sub.add_parser("peak", help="scalar FMA throughput (to infer the clock and FLOP peak)")
     args = p.parse_args(argv)
@@ -798,6 +842,8 @@ def main(argv: list[str] | None = None) -> None:
             args.run, args.state, args.span, args.dts, args.every, args.overrides, args.euler
         )
         print(_table(rows))
+    elif args.what == "flux-disks":
+        print(_table(bench_flux_disks(args.run, args.state, args.radii, args.heights)))
     elif args.what == "split":
         print(_table(bench_split(args.ds)))
     elif args.what == "integrators":
