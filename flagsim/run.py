@@ -88,7 +88,9 @@ def simulate(
     model = Model(scene, solver.precision)
     n_steps = round(config.t_end / dt)
     every = steps_between(config.output.every, dt)
-    spec = FrameSpec(scene, flux_disk(config, scene), config.output.triads, stepper)
+    spec = FrameSpec(
+        scene, flux_disk(config, scene), config.output.triads, stepper, config.output.flux.radii
+    )
     attrs = run_attrs(config, scene, dt)
     state, step0 = model.initial_state(), 0
     if output is None:
@@ -131,16 +133,22 @@ def simulate(
         return ds.load()
 
 
+def _full(config_yaml: str) -> dict:
+    """A stored config completed with the defaults of keys added since it was written."""
+    stored = OmegaConf.merge(OmegaConf.structured(Config), OmegaConf.create(config_yaml))
+    return OmegaConf.to_container(stored)
+
+
 def _comparable(config_yaml: str) -> dict:
     """A stored config, completed with the defaults of keys added since it was written,
     without the keys a resumed run may change."""
-    stored = OmegaConf.merge(OmegaConf.structured(Config), OmegaConf.create(config_yaml))
-    c = OmegaConf.to_container(stored)
+    c = _full(config_yaml)
     for key in ("t_end", "resume"):
         c.pop(key, None)
     c.get("output", {}).pop("overwrite", None)
     c.get("output", {}).pop("progress", None)
     c.get("output", {}).pop("flush_every", None)
+    c.get("output", {}).get("flux", {}).pop("radii", None)  # checked by _resume_point
     solver = c.get("solver", {})
     # the cap on the implicit clusters' growth decides only how a substep in trouble is
     # remedied (more implicit or a shorter substep), as the stepper's other internal limits
@@ -177,12 +185,16 @@ def _resume_point(output: str | Path, config_yaml: str):
     with xr.open_dataset(output, engine="h5netcdf") as ds:
         stored = ds.attrs.get("config", "")
     was, now = _comparable(stored), _comparable(config_yaml)
+    radii = [_full(c)["output"]["flux"]["radii"] for c in (stored, config_yaml)]
+    if radii[0] and radii[0] != radii[1]:  # a result that records none may start to
+        was["output"]["flux"]["radii"], now["output"]["flux"]["radii"] = radii
     if was != now:
         changed = ", ".join(f"{k} = {a!r} there, {b!r} now" for k, a, b in _differences(was, now))
         raise ConfigError(
             f"cannot resume {output}: it was made with a different configuration ({changed}; "
-            "on resume only t_end, output.flush_every and solver.merge may change): set "
-            "those keys as they were, or start afresh"
+            "on resume only t_end, output.flush_every and solver.merge may change, and "
+            "output.flux.radii be set where none were recorded): set those keys as they were, "
+            "or start afresh"
         )
     return load_checkpoint(ckpt)
 

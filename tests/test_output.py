@@ -254,3 +254,25 @@ def test_a_run_without_a_progress_bar_logs_its_pace_at_each_batch(tmp_path, capl
     assert len(lines) == 3  # batches end at 0.4 and 0.8 ms, and the run at 1 ms
     assert lines[1].startswith("t = 0.0008 s of 0.001 s") and "20 substeps" in lines[1]
     assert lines[2].startswith("t = 0.001 s of 0.001 s") and "10 substeps" in lines[2]
+
+
+def test_the_flux_through_disks_of_several_radii_may_be_added_on_resume(tmp_path):
+    """`output.flux.radii` records the flux through disks concentric with the flux disk:
+    the one of the flux disk's own radius is `flux`.  A result that recorded none may
+    start to on resume (NaN over the frames before); other radii than those recorded are
+    refused, naming the key."""
+    out = tmp_path / "r.h5"
+    cfg = {**TINY, "output": {"every": 2e-4, "flush_every": 2}}
+    flagsim.simulate(cfg, output=out)
+    radii = {**cfg, "output": {**cfg["output"], "flux": {"radii": [0.5, 1.0, 3.0]}}}
+    ds = flagsim.simulate({**radii, "t_end": 2e-3, "resume": True}, output=out)
+    assert ds.radius.attrs["units"] == "um" and ds.flux_by_radius.attrs["units"] == "um3 s-1"
+    by_radius = ds.flux_by_radius.values
+    assert np.isnan(by_radius[:5]).all() and np.isfinite(by_radius[6:]).all()
+    np.testing.assert_allclose(by_radius[6:, 1], ds.flux.values[6:], rtol=1e-12)
+    assert (np.abs(by_radius[6:, 2]) > np.abs(by_radius[6:, 0])).all()
+    other = {**cfg, "output": {**cfg["output"], "flux": {"radii": [2.0]}}}
+    with pytest.raises(ConfigError, match=r"output\.flux\.radii = \[0\.5, 1\.0, 3\.0\] there"):
+        flagsim.simulate({**other, "t_end": 3e-3, "resume": True}, output=out)
+    with pytest.raises(ConfigError, match=r"output\.flux\.radii must be a positive number"):
+        flagsim.simulate({**TINY, "output": {"flux": {"radii": [-1.0]}}})

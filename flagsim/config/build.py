@@ -239,6 +239,8 @@ def check(c: Config) -> None:
         errors.append(f"t_end must be a non-negative number of seconds, got {c.t_end!r}")
     positive("output.every", c.output.every)
     positive("output.flux.radius", c.output.flux.radius)
+    for r in c.output.flux.radii:
+        positive("output.flux.radii", r)
     vector("output.flux.center", c.output.flux.center)
     vector("output.flux.normal", c.output.flux.normal)
     if c.output.flux.normal is not None and not any(c.output.flux.normal):

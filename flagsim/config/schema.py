@@ -172,6 +172,8 @@ class FluxConfig:
     normal: list[float] | None = None
     radius: float = 1.0  # um
     offset: float = 1.0  # um beyond the tip of the reference shape (when center is null)
+    # also the flux through disks of these radii (um), concentric with it: flux_by_radius
+    radii: list[float] = field(default_factory=list)
 
 
 @dataclass

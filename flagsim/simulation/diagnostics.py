@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from flagsim.hydro import Disk, disk_flux, disk_quadrature
+from flagsim.hydro import Disk, disk_flux, disk_quadrature, rs_velocity
 from flagsim.model.scene import Scene, hook_segments
 
 ENERGY_KINDS = ("bend", "twist", "shear", "stretch")
@@ -40,13 +40,20 @@ STEPPER_COUNTS = {
 class FrameSpec:
     """Dataset layout of a scene and the frame computation."""
 
-    def __init__(self, scene: Scene, disk: Disk, triads: bool = False, stepper=None):
+    def __init__(self, scene: Scene, disk: Disk, triads: bool = False, stepper=None, radii=()):
         self.scene = scene
         # what the stepper did, where it keeps count (the adaptive and implicit ones)
         self._stepper_keys = [k for k in STEPPER_COUNTS if hasattr(stepper, k)]
         self.disk = disk
         self.triads = triads
         self._quad = disk_quadrature(disk)
+        # disks concentric with the flux disk, their quadratures joined into one sum
+        self.radii = np.asarray(radii, float)
+        quads = [disk_quadrature(Disk(disk.center, disk.normal, r)) for r in self.radii]
+        self._radii_quad = (
+            np.concatenate([q[0] for q in quads]) if quads else np.zeros((0, 3)),
+            [q[1] for q in quads],
+        )
         sizes = np.diff(scene.offsets)
         self.n_points = int(sizes.max())
         self._nodes = _padding(scene.offsets, self.n_points)
@@ -72,6 +79,11 @@ class FrameSpec:
             "kind": (("kind",), np.array(ENERGY_KINDS, dtype=object), {}),
             "xyz": (("xyz",), np.array(["x", "y", "z"], dtype=object), {}),
             "flagellum": (("flagellum",), np.arange(sc.n_flagella), {}),
+            **(
+                {"radius": (("radius",), self.radii, {"units": "um", "long_name": "disk radius"})}
+                if self.radii.size
+                else {}
+            ),
         }
 
     def variables(self) -> dict[str, tuple]:
@@ -152,6 +164,16 @@ class FrameSpec:
         for key in self._stepper_keys:
             name, dtype, attrs = STEPPER_COUNTS[key]
             v[name] = ((), dtype, attrs)
+        if self.radii.size:
+            v["flux_by_radius"] = (
+                ("radius",),
+                "f8",
+                {
+                    "units": "um3 s-1",
+                    "long_name": "flux through disks concentric with the flux disk, of radius "
+                    "`radius` (output.flux.radii)",
+                },
+            )
         return v
 
     def sizes(self) -> dict[str, int]:
@@ -164,6 +186,7 @@ class FrameSpec:
             "director": 3,
             "kind": len(ENERGY_KINDS),
             "tracer": self.n_tracers,
+            **({"radius": self.radii.size} if self.radii.size else {}),
         }
 
     def frame(self, sim) -> dict[str, np.ndarray]:
@@ -200,6 +223,14 @@ class FrameSpec:
         for key in self._stepper_keys:
             name, dtype, _ = STEPPER_COUNTS[key]
             out[name] = np.array(getattr(sim.stepper, key), dtype=dtype)
+        if self.radii.size:
+            pts, weights = self._radii_quad
+            u = rs_velocity(pts, state.X, model.g, model.m, sc.eps, sc.fluid.viscosity)
+            along = u @ (np.asarray(self.disk.normal) / np.linalg.norm(self.disk.normal))
+            ends = np.cumsum([0] + [w.size for w in weights])
+            out["flux_by_radius"] = np.array(
+                [w @ along[a:b] for w, a, b in zip(weights, ends[:-1], ends[1:], strict=True)]
+            )
         return out
 
     def attrs(self) -> dict:

@@ -107,7 +107,14 @@ class NetCDFWriter:
                 self._n = int(np.searchsorted(time, resume_from - 1e-12))
                 f.resize_dimension("time", self._n)
                 f.attrs.update(_netcdf_attrs(attrs))
-                # variables a newer flagsim records: NaN (or -1) over the frames before
+                # variables a newer flagsim or a new setting records (output.flux.radii), with
+                # their dimensions: NaN (or -1) over the frames before
+                for name, size in spec.sizes().items():
+                    if name not in f.dimensions:
+                        f.dimensions[name] = size
+                for name, (dims, values, vattrs) in spec.coords().items():
+                    if name not in f.variables:
+                        _create_coord(f, name, dims, values, vattrs)
                 for name, (dims, dtype, vattrs) in spec.variables().items():
                     if name not in f.variables:
                         _create_variable(f, name, dims, dtype, vattrs, spec.sizes())
@@ -116,10 +123,7 @@ class NetCDFWriter:
         spec = self.spec
         f.dimensions = {"time": None, **spec.sizes()}
         for name, (dims, values, vattrs) in spec.coords().items():
-            dtype = h5py.string_dtype() if values.dtype == object else values.dtype
-            var = f.create_variable(name, dims, dtype)
-            var[...] = values
-            var.attrs.update(vattrs)
+            _create_coord(f, name, dims, values, vattrs)
         t = f.create_variable("time", ("time",), "f8", chunks=(256,))
         t.attrs.update(TIME_ATTRS)
         for name, (dims, dtype, vattrs) in spec.variables().items():
@@ -150,6 +154,13 @@ class NetCDFWriter:
 
     def finish(self, sim) -> None:
         self.flush(sim, run_status(sim))
+
+
+def _create_coord(f, name: str, dims: tuple, values: np.ndarray, vattrs: dict) -> None:
+    dtype = h5py.string_dtype() if values.dtype == object else values.dtype
+    var = f.create_variable(name, dims, dtype)
+    var[...] = values
+    var.attrs.update(vattrs)
 
 
 def _create_variable(f, name: str, dims: tuple, dtype: str, vattrs: dict, sizes: dict) -> None:
