@@ -16,8 +16,8 @@ declare -A RUNS=(
 ORDER=(fig8_v5 fig12_v5 fig8_n2 fig8_n3)
 for name in "${@:-${ORDER[@]}}"; do
   start=$(date +%s)
-  # shellcheck disable=SC2086
   # the flux through several disks besides the default's (docs/results.md, Figs. 8-9)
+  # shellcheck disable=SC2086
   flagsim ${RUNS[$name]} output.progress=false output.flush_every=2 'output.flux.radii=[0.5,2,3,5]' \
     hydra.run.dir="results/$name" resume=true \
     >> "results/$name.log" 2>&1
