@@ -285,6 +285,22 @@ def test_step_convergence_shows_the_first_order_of_a_runs_stepper(coarse_run):
     np.testing.assert_allclose(gap[4e-5] / gap[2e-5], 3.0, rtol=0.35)
 
 
+def test_step_convergence_sets_the_implicit_steppers_own_limits(coarse_run):
+    """`--stepper max_turn=1e-3`: a limit no config key sets reaches the stepper (the motor
+    turns 25 mrad a step of 4e-5 s, so substeps fail and shorten); a name it does not have
+    is refused."""
+    from flagsim.cli.bench import bench_step_convergence
+
+    plain, picky = (
+        bench_step_convergence(coarse_run, None, 1e-3, [4e-5], 1e-3, stepper_settings=s)[0]
+        for s in ({}, {"max_turn": "1e-3"})
+    )
+    assert plain["rejected"] == 0 and plain["substeps"] == 25
+    assert picky["rejected"] > 0 and picky["substeps"] > 25
+    with pytest.raises(ValueError, match="no setting 'wobbel'"):
+        bench_step_convergence(coarse_run, None, 1e-3, [4e-5], 1e-3, stepper_settings={"wobbel": 1})
+
+
 def test_flagella_crossing_near_the_central_one_need_clusters_of_128_nodes():
     """Fig. 12 at t = 0.1237 s (a state of the run with clusters of at most 4 blocks, which
     stopped 0.4 ms later, strain 1.18): the outer flagella pass within a blob of the central

@@ -457,12 +457,15 @@ def bench_step_convergence(
     every: float,
     overrides: list[str] = (),
     euler: bool = False,
+    stepper_settings: dict | None = None,
 ) -> list[dict]:
     """The run's stepper (its solver config with ``overrides``, step control on) from a
     run's state (:func:`_run_state`) for ``span`` s at each step of ``dts``, and with
     ``euler`` the paper's scheme too (forward Euler at 1e-7 s, float64 sums): every
     flagellum's tip against the finest run's at each output time (``every`` s), and what
-    each cost."""
+    each cost.  ``stepper_settings``: the implicit stepper's own limits that no config key
+    sets (:class:`~flagsim.dynamics.implicit.LinearlyImplicit`'s ``wobble``,
+    ``first_merge``, ``max_update`` ...), to measure what each buys."""
     from flagsim.dynamics.integrators import make_stepper
     from flagsim.dynamics.rhs import State
 
@@ -482,6 +485,8 @@ def bench_step_convergence(
             solver.refresh,
             solver.merge,
         )
+        if integrator == "implicit":
+            _set_limits(stepper, stepper_settings or {})
         state, per = State(X.copy(), D.copy(), np.zeros((0, 3))), round(every / dt)
         ends = model.scene.offsets[1:] - 1
         tips.append([])
@@ -506,6 +511,15 @@ def bench_step_convergence(
         gap = np.linalg.norm(np.array(tip) - finest, axis=-1)
         row["tip_vs_finest_um"] = " ".join(f"{g:.3g}" for g in gap.max(axis=-1))
     return rows
+
+
+def _set_limits(stepper, settings: dict) -> None:
+    """Set the implicit stepper's own limits by name (values as strings or numbers)."""
+    for key, value in settings.items():
+        if key.startswith("_") or not isinstance(getattr(stepper, key, None), int | float):
+            raise ValueError(f"the implicit stepper has no setting {key!r}")
+        setattr(stepper, key, type(getattr(stepper, key))(float(value)))
+    stepper.cluster_blocks = min(stepper.first_merge, stepper.merge)  # as it starts
 
 
 def run_steps(stepper, model, state, t0: float, dt: float, steps: int):
@@ -798,6 +812,13 @@ def main(argv: list[str] | None = None) -> None:
     sc.add_argument("--dts", type=float, nargs="+", default=[5e-6, 2.5e-6, 1.25e-6])
     sc.add_argument("--every", type=float, default=5e-3, help="output interval, s")
     sc.add_argument("--euler", action="store_true", help="also the paper's Euler, 1e-7 s")
+    sc.add_argument(
+        "--stepper",
+        nargs="*",
+        default=[],
+        metavar="KEY=VALUE",
+        help="the implicit stepper's own limits, e.g. wobble=1e-3 first_merge=16",
+    )
     sc.add_argument("overrides", nargs="*", help="config changes, e.g. solver.refresh=100")
     fd = sub.add_parser(
         "flux-disks", help="flux through disks of several radii and heights at a run's state"
@@ -838,9 +859,14 @@ def main(argv: list[str] | None = None) -> None:
     elif args.what == "step-convergence":
         if args.every > args.span:
             p.error(f"--every {args.every} s is longer than --span {args.span} s: no tip to match")
-        rows = bench_step_convergence(
-            args.run, args.state, args.span, args.dts, args.every, args.overrides, args.euler
-        )
+        settings = dict(kv.split("=", 1) for kv in args.stepper)
+        try:
+            rows = bench_step_convergence(
+                args.run, args.state, args.span, args.dts, args.every, args.overrides,
+                args.euler, settings,
+            )  # fmt: skip
+        except ValueError as e:
+            p.error(str(e))
         print(_table(rows))
     elif args.what == "flux-disks":
         print(_table(bench_flux_disks(args.run, args.state, args.radii, args.heights)))
