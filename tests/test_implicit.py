@@ -513,16 +513,21 @@ def test_clusters_grow_before_the_substep_shortens():
     substep (within ten steps) grows the clusters instead of halving the step, and with 8
     or 16 blocks of 16 (which of them depends on round-off: BLAS threads) the run goes on
     at 5 us, where clusters held at 8 blocks from the start take substeps down to 6e-7 s
-    (the test above)."""
+    (the test above).  Grown, they stay past ``hold`` substeps (here 20): shrunk back in a
+    bundle that lasts, they would let its modes grow again."""
     data = np.load(Path(__file__).parent / "data" / "fig8_tight_bundle.npz")
     cfg = {"scene": {"layout": "ring", "n": 4}, "discretization": {"ds": 0.03, "eps_over_ds": 3.5}}
     model = Model(build_scene_from(to_config(cfg)), "float32")
     dt, steps = 5e-6, 60
-    stepper = LinearlyImplicit(block=16, first_merge=4, merge=32)
+    stepper = LinearlyImplicit(block=16, first_merge=4, merge=32, hold=20)
     state, t = State(data["X"].copy(), data["D"].copy(), np.zeros((0, 3))), float(data["t"])
+    blocks = []
     for _ in range(steps):
         state = stepper(model, state, t, dt)
         t += dt
+        blocks.append(stepper.cluster_blocks)
+    grown = next(i for i, b in enumerate(blocks) if b > 4)
+    assert grown < steps - 20 and (np.diff(blocks) >= 0).all()  # never shrunk after
     model.loads(state.X, state.D, t)
     assert stepper.cluster_blocks >= 8 and stepper.h == dt
     assert stepper.accepted == steps and stepper.rejected <= 2

@@ -41,7 +41,7 @@ rejected substep does the same.  Which substeps are stable is found this way, no
 predicted: it depends on how the flagella touch, and not even monotonically on h (Fig.
 8's ring zigzags at 2.5e-6 s as its flagella first touch, 0.151 s, and not at 5e-6 s; in
 the tight bundle at 0.25 s, the other way round).  A shortened substep is held for
-``hold`` substeps, then doubles, up to dt, and grown clusters halve after as many; below
+``hold`` substeps, then doubles, up to dt (grown clusters stay grown); below
 dt / 2^``max_halvings`` the run stops (:class:`BlowupError`).
 Steps that saturate instead of diverging are the blow-up guard's to catch
 (flagsim.simulation.guard).
@@ -224,7 +224,7 @@ class LinearlyImplicit:
     (:meth:`_remedy`) where the step map goes past -1: from Fig. 8's bundle at 0.44 s,
     clusters held at 4 blocks shortened the substep to 6e-7 s (1489 substeps in 2 ms of
     5e-6 s), held at 8 to 8e-8 s on one trajectory (1020), grown from 4 to 16 they took 454
-    (docs/stability.md, "Clusters in a bundle").
+    (docs/stability.md, "Clusters in a bundle"); grown, they stay (:meth:`_remedy`).
     ``h`` (s) is the substep in force (inf: the loop's dt) and ``cluster_blocks`` the blocks
     a cluster may hold now.  Counters of the run (kept in checkpoints with ``h``: a resumed
     run counts on): ``accepted`` and ``rejected`` substeps and ``factorizations``.
@@ -252,7 +252,6 @@ class LinearlyImplicit:
         self.merge = merge
         self.first_merge = min(first_merge, merge)
         self.cluster_blocks = self.first_merge  # blocks a cluster may hold now
-        self._merged_for = 0  # accepted substeps since clusters last grew
         self.max_update = max_update
         self.max_move = max_move
         self.max_turn = max_turn
@@ -438,7 +437,6 @@ class LinearlyImplicit:
             "h": np.float64(self.h),
             "held_for": np.int64(self._held_for),
             "merge": np.int64(self.cluster_blocks),
-            "merged_for": np.int64(self._merged_for),
             "wobble": np.float64(self._wobble),
             "growing": np.int64(self._growing),
             "accepted": np.int64(self.accepted),
@@ -456,7 +454,6 @@ class LinearlyImplicit:
         self._held_for = int(memory.get("held_for", 0))
         # within this run's cap, which a resumed run may have lowered
         self.cluster_blocks = min(int(memory.get("merge", self.first_merge)), self.merge)
-        self._merged_for = int(memory.get("merged_for", 0))
         self._wobble = float(memory.get("wobble", 0.0))
         self._growing = int(memory.get("growing", 0))
         for key in ("accepted", "rejected", "factorizations"):
@@ -494,11 +491,13 @@ class LinearlyImplicit:
         """The step map is past -1 here, or a substep failed: first let clusters hold twice
         as many blocks (up to ``merge``; refactored at once), and only at that cap halve
         the substep.  Bigger clusters cost more a factorization (Fig. 8's bundle: 8 blocks
-        1.4-1.7x the wall of 4 a step), so they are taken where needed, not always, and
-        halve again after ``hold`` substeps."""
+        1.4-1.7x the wall of 4 a step), so they are taken where needed, not always; once
+        grown they stay (a bundle lasts: shrunk back after 1000 substeps, Fig. 12's bundle
+        at 0.45 s regrew them through rejected substeps and a substep down to 6e-7 s, 4063
+        substeps in 5 ms against 1000 held at 16 blocks, docs/stability.md)."""
         if self.cluster_blocks < self.merge:
             self.cluster_blocks = min(2 * self.cluster_blocks, self.merge)
-            self._merged_for, self._growing = 0, 0
+            self._growing = 0
             self._lu = None
         else:
             self._shorten(h, t, dt)
@@ -540,11 +539,6 @@ class LinearlyImplicit:
                 self._held_for += 1
                 if self._held_for >= self.hold:
                     self.h, self._held_for = 2 * self.h, 0
-            if self.cluster_blocks > self.first_merge:
-                self._merged_for += 1
-                if self._merged_for >= self.hold:  # taken up at the next refresh
-                    self.cluster_blocks = max(self.cluster_blocks // 2, self.first_merge)
-                    self._merged_for = 0
         return state
 
 
