@@ -53,6 +53,7 @@ class FrameSpec:
         self._radii_quad = (
             np.concatenate([q[0] for q in quads]) if quads else np.zeros((0, 3)),
             [q[1] for q in quads],
+            np.asarray(disk.normal, float) / np.linalg.norm(disk.normal),
         )
         sizes = np.diff(scene.offsets)
         self.n_points = int(sizes.max())
@@ -224,9 +225,8 @@ class FrameSpec:
             name, dtype, _ = STEPPER_COUNTS[key]
             out[name] = np.array(getattr(sim.stepper, key), dtype=dtype)
         if self.radii.size:
-            pts, weights = self._radii_quad
-            u = rs_velocity(pts, state.X, model.g, model.m, sc.eps, sc.fluid.viscosity)
-            along = u @ (np.asarray(self.disk.normal) / np.linalg.norm(self.disk.normal))
+            pts, weights, normal = self._radii_quad
+            along = rs_velocity(pts, state.X, model.g, model.m, sc.eps, sc.fluid.viscosity) @ normal
             ends = np.cumsum([0] + [w.size for w in weights])
             out["flux_by_radius"] = np.array(
                 [w @ along[a:b] for w, a, b in zip(weights, ends[:-1], ends[1:], strict=True)]
