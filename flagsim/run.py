@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import math
 import warnings
 from pathlib import Path
@@ -14,13 +15,15 @@ import flagsim
 from flagsim.config.build import ConfigError, build_scene_from, flux_disk, to_config
 from flagsim.config.schema import Config
 from flagsim.dynamics.integrators import make_stepper
-from flagsim.dynamics.rhs import Model, State
+from flagsim.dynamics.rhs import Model, State, cuda_available, resolve_backend, simulated_cuda
 from flagsim.dynamics.stability import euler_limit, step_limit
 from flagsim.simulation.diagnostics import FrameSpec
 from flagsim.simulation.guard import BlowupGuard
 from flagsim.simulation.loop import Simulation, steps_between
 from flagsim.simulation.output import MemoryWriter, NetCDFWriter, load_checkpoint
 from flagsim.simulation.progress import Progress, ProgressLog, interactive
+
+log = logging.getLogger("flagsim")
 
 
 def check_time_step(
@@ -85,13 +88,13 @@ def simulate(
         solver.refresh,
         solver.merge,
     )
-    model = Model(scene, solver.precision)
+    model = Model(scene, solver.precision, backend(solver.backend))
     n_steps = round(config.t_end / dt)
     every = steps_between(config.output.every, dt)
     spec = FrameSpec(
         scene, flux_disk(config, scene), config.output.triads, stepper, config.output.flux.radii
     )
-    attrs = run_attrs(config, scene, dt)
+    attrs = run_attrs(config, scene, dt) | {"backend": model.backend}
     state, step0 = model.initial_state(), 0
     if output is None:
         writer = MemoryWriter(every, spec)
@@ -133,6 +136,25 @@ def simulate(
         return ds.load()
 
 
+def backend(requested: str) -> str:
+    """The backend of the Stokes sums for ``solver.backend``, logged; a clear error where
+    cuda is asked for and numba sees no GPU."""
+    chosen = resolve_backend(requested)
+    if chosen == "cuda" and not cuda_available():
+        raise ConfigError(
+            "solver.backend=cuda: numba sees no CUDA GPU (numba.cuda.is_available() is False; "
+            "is numba-cuda installed, pip install -e '.[cuda]', and a driver present?): use "
+            "solver.backend=cpu or auto"
+        )
+    note = (
+        " (numba's CUDA simulator: for testing, slow)"
+        if chosen == "cuda" and simulated_cuda()
+        else ""
+    )
+    log.info("Stokes sums on %s%s (solver.backend=%s)", chosen, note, requested)
+    return chosen
+
+
 def _full(config_yaml: str) -> dict:
     """A stored config completed with the defaults of keys added since it was written."""
     stored = OmegaConf.merge(OmegaConf.structured(Config), OmegaConf.create(config_yaml))
@@ -154,6 +176,7 @@ def _comparable(config_yaml: str) -> dict:
     # remedied (more implicit or a shorter substep), as the stepper's other internal limits
     # do: a long run may raise it when it resumes
     solver.pop("merge", None)
+    solver.pop("backend", None)  # the same sums on another device: a run may move
     for key, integrator in _READ_ONLY_BY.items():
         if solver.get("integrator") != integrator:
             solver.pop(key, None)  # a default that changed since cannot change the run

@@ -3,12 +3,19 @@
 from __future__ import annotations
 
 import dataclasses
+import os
 
+import numba
 import numpy as np
 import pytest
 
 from flagsim.model.flagellum import Flagellum
 from flagsim.model.scene import Scene, build_scene
+
+# The CUDA kernels run under numba's GPU simulator here (numba.cuda reads the flag when it is
+# first imported, which flagsim does only for solver.backend=cuda or auto).
+# NUMBA_ENABLE_CUDASIM=0 pytest tests/test_cuda.py tests them on a real GPU instead.
+numba.config.ENABLE_CUDASIM = int(os.environ.get("NUMBA_ENABLE_CUDASIM", "1"))
 
 COARSE = {"discretization": {"ds": 0.1}, "solver": {"integrator": "euler", "dt": 1e-6}}
 

@@ -34,6 +34,7 @@ BAD = [
     ("a blob as small as the spacing", ["solver=euler", "discretization.eps_over_ds=1"], r"eps"),
     ("implicit blocks of one node", ["solver.block=1"], r"solver\.block must be"),
     ("implicit clusters of no block", ["solver.merge=0"], r"solver\.merge must be"),
+    ("an unknown backend", ["solver.backend=gpu"], r"solver\.backend: 'gpu'"),
     ("a flux disk of negative radius", ["output.flux.radii=[1.0,-2.0]"], r"flux\.radii must"),
     ("flagella overlapping at the start", ["scene=ring", "scene.radius=0.01"], r"overlap"),
     ("two flagella 0.05 um apart", ["scene=parallel", "scene.separation=0.05"], r"overlap"),

@@ -2,6 +2,7 @@
 
     flagsim-bench kernel            # pairs/s of the regularized Stokes kernel (u and w)
     flagsim-bench kernel --numpy    # ... and of a plain vectorized-numpy version, side by side
+    flagsim-bench kernel --backend cuda  # ... and of the GPU's (solver.backend=cuda)
     flagsim-bench step              # cost of one time step, and what each feature adds
     flagsim-bench stability         # stability map: largest stable step per integrator,
                                     #   over (ds, eps) and the moduli, vs the estimate
@@ -70,8 +71,13 @@ def _median_time(fn, repeats: int, min_time: float = 0.2) -> float:
     return statistics.median(times)
 
 
-def bench_kernel(sizes=(303, 1212, 4000), repeats: int = 7, with_numpy: bool = False) -> list[dict]:
-    """Pairs per second for n targets = n sources (the self-interaction of n nodes)."""
+def bench_kernel(
+    sizes=(303, 1212, 4000), repeats: int = 7, with_numpy: bool = False, backend: str = "cpu"
+) -> list[dict]:
+    """Pairs per second for n targets = n sources (the self-interaction of n nodes).
+
+    With ``backend="cuda"`` also the GPU's, side by side, as the solver calls it each step
+    (:class:`~flagsim.kernels.stokes_cuda.CudaSums`: host-device copies included)."""
     rng = np.random.default_rng(0)
     rows = []
     for n in sizes:
@@ -95,12 +101,28 @@ def bench_kernel(sizes=(303, 1212, 4000), repeats: int = 7, with_numpy: bool = F
             "uw_float32_pairs_per_s": n * n / t_32,
             "float32_speedup": t_uw / t_32,
         }
+        if backend == "cuda":
+            row.update(_cuda_kernel_row(x, g, m, repeats, t_uw))
         if with_numpy and n <= 1212:
             xt, gt, mt = x.T.copy(), g.T.copy(), m.T.copy()
             t_np = _median_time(lambda: numpy_uw(xt, xt, gt, mt, 0.105, 1e-6), 3)  # noqa: B023
             row["numpy_pairs_per_s"] = n * n / t_np
         rows.append(row)
     return rows
+
+
+def _cuda_kernel_row(x, g, m, repeats: int, t_cpu: float) -> dict:
+    from flagsim.kernels.stokes_cuda import CudaSums  # imports numba.cuda
+
+    n, row = x.shape[1], {}
+    for dtype, key in ((np.float64, ""), (np.float32, "_float32")):
+        sums, a = CudaSums(), [np.ascontiguousarray(v, dtype) for v in (x, g, m)]
+        uw, none = np.empty((6, n), dtype), np.zeros((3, 0), dtype)
+        t = _median_time(lambda: sums(*a, none, 0.105, 1e-6, uw, none), repeats)  # noqa: B023
+        row[f"cuda_uw{key}_pairs_per_s"] = n * n / t
+        if not key:
+            row["cuda_over_cpu"] = t_cpu / t
+    return row
 
 
 @numba.njit(parallel=True, fastmath=True, cache=True)
@@ -780,6 +802,12 @@ def main(argv: list[str] | None = None) -> None:
     k.add_argument("--numpy", action="store_true", help="also time the plain-numpy sums")
     k.add_argument("--sizes", type=int, nargs="+", default=[303, 1212, 4000])
     k.add_argument("--repeats", type=int, default=7)
+    k.add_argument(
+        "--backend",
+        choices=["cpu", "cuda"],
+        default="cpu",
+        help="cuda: also the GPU's pairs/s (numba-cuda; a GPU, or NUMBA_ENABLE_CUDASIM=1)",
+    )
     st = sub.add_parser("step", help="cost of one time step and of each modelled feature")
     st.add_argument("--ds", type=float, default=0.03, help="point spacing, um")
     st.add_argument("--repeats", type=int, default=7)
@@ -842,7 +870,7 @@ def main(argv: list[str] | None = None) -> None:
         f"numba {numba.__version__} ({numba.get_num_threads()} threads), numpy {np.__version__}"
     )
     if args.what == "kernel":
-        print(_table(bench_kernel(tuple(args.sizes), args.repeats, args.numpy)))
+        print(_table(bench_kernel(tuple(args.sizes), args.repeats, args.numpy, args.backend)))
     elif args.what == "step":
         print(_table(bench_step(args.ds, args.repeats)))
     elif args.what == "stability" and args.implicit:

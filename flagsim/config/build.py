@@ -235,6 +235,8 @@ def check(c: Config) -> None:
         errors.append(f"solver.merge must be at least 1 block, got {c.solver.merge}")
     if c.solver.precision not in ("float64", "float32"):
         errors.append(f"solver.precision: {c.solver.precision!r} is not float64 or float32")
+    if c.solver.backend not in ("auto", "cpu", "cuda"):
+        errors.append(f"solver.backend: {c.solver.backend!r} is not auto, cpu or cuda")
     if not (math.isfinite(c.t_end) and c.t_end >= 0):
         errors.append(f"t_end must be a non-negative number of seconds, got {c.t_end!r}")
     positive("output.every", c.output.every)

@@ -159,6 +159,10 @@ class SolverConfig:
     # the state and the rod mechanics stay float64).  resolution=paper and quick (the
     # flagsim command) choose float32; solver=euler and flagsim.simulate's default float64
     precision: str = "float64"
+    # where the regularized Stokes sums run: cpu | cuda (an NVIDIA GPU, through numba-cuda:
+    # pip install -e '.[cuda]') | auto (cuda where numba sees a GPU, else cpu; the choice is
+    # logged and stored in the result's attributes)
+    backend: str = "auto"
     max_strain: float = 1.0  # stop the run if a shear/stretch strain passes this (blow-up guard)
     # dt above the estimated stability limit is refused; true runs it anyway, with a warning
     allow_unstable: bool = False

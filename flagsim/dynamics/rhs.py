@@ -24,7 +24,7 @@ from flagsim.kernels.contact import (
     close_pairs,
 )
 from flagsim.kernels.rod import energies, hold_motors, load_jacobian, loads
-from flagsim.kernels.stokes import rs_u_soa, rs_uw_soa
+from flagsim.kernels.stokes import rs_sums
 from flagsim.model.polymorph import PolymorphSchedule
 from flagsim.model.scene import Scene
 
@@ -75,17 +75,53 @@ class _Polymorph:
             self._steady = (max(before, default=-np.inf), min(after, default=np.inf))
 
 
+def resolve_backend(backend: str) -> str:
+    """ "auto" -> "cuda" where numba sees a real GPU, else "cpu"; "cpu" and "cuda" as given.
+
+    Numba's CUDA simulator (NUMBA_ENABLE_CUDASIM=1) counts as no GPU here: it runs the
+    kernels as Python, for testing, and is chosen only by asking for "cuda"."""
+    if backend != "auto":
+        return backend
+    return "cuda" if cuda_available() and not simulated_cuda() else "cpu"
+
+
+def cuda_available() -> bool:
+    """Whether numba.cuda imports and sees a GPU (or its simulator)."""
+    try:
+        from numba import cuda
+    except ImportError:  # a numba without its CUDA target and no numba-cuda installed
+        return False
+    return bool(cuda.is_available())
+
+
+def simulated_cuda() -> bool:
+    """Whether numba.cuda is numba's CPU simulator of a GPU."""
+    from numba import config
+
+    return bool(config.ENABLE_CUDASIM)
+
+
 class Model:
     """The right-hand side of the rod-fluid system for one scene, with its work buffers.
 
     ``precision`` is that of the regularized Stokes sums ("float64" or "float32": about twice
     the pairs/s, relative velocity error ~1e-6), and of the implicit stepper's factorization;
-    the state and the rod mechanics are float64.
+    the state and the rod mechanics are float64.  ``backend`` is where those sums run:
+    "cpu" (threaded Numba) or "cuda" (an NVIDIA GPU, :mod:`flagsim.kernels.stokes_cuda`);
+    :func:`resolve_backend` turns "auto" into one of them.
     """
 
-    def __init__(self, scene: Scene, precision: str = "float64"):
+    def __init__(self, scene: Scene, precision: str = "float64", backend: str = "cpu"):
         self.scene = scene
         self.precision = np.dtype(precision)
+        self.backend = backend
+        self._sums = rs_sums
+        if backend == "cuda":
+            from flagsim.kernels.stokes_cuda import CudaSums  # imports numba.cuda
+
+            self._sums = CudaSums()
+        elif backend != "cpu":
+            raise ValueError(f"backend must be cpu or cuda, got {backend!r}")
         self._dtype = self.precision
         n, nseg = scene.n_nodes, scene.seg.size
         self.g = np.zeros((n, 3))
@@ -182,15 +218,11 @@ class Model:
         dtype = self._dtype
         x = np.ascontiguousarray(state.X.T, dtype)
         gt, mt = np.ascontiguousarray(g.T, dtype), np.ascontiguousarray(m.T, dtype)
-        rs_uw_soa(x, x, gt, mt, sc.eps, sc.fluid.viscosity, self._uw)
+        p = np.ascontiguousarray(state.P.T, dtype)
+        self._sums(x, gt, mt, p, sc.eps, sc.fluid.viscosity, self._uw, self._u_tracers)
         V = self._uw[:3].T + g * self._slip
         W = np.ascontiguousarray(self._uw[3:].T, np.float64)
-        if state.P.shape[0]:
-            p = np.ascontiguousarray(state.P.T, dtype)
-            rs_u_soa(p, x, gt, mt, sc.eps, sc.fluid.viscosity, self._u_tracers)
-            U = self._u_tracers.T.astype(np.float64)
-        else:
-            U = state.P
+        U = self._u_tracers.T.astype(np.float64) if state.P.shape[0] else state.P
         return V, W, U
 
     def constrain(self, state: State, t: float) -> None:

@@ -31,59 +31,85 @@ _JIT = dict(fastmath=True, boundscheck=False, error_model="numpy", cache=True)
 PARALLEL_PAIRS = 40_000
 
 
+def uw_pair(dx, dy, dz, f, q, c):  # pragma: no cover - compiled
+    """(u, w) at x = target - source = (dx, dy, dz) from force f and torque q (3-tuples) at
+    the source, without the 1/(8 pi mu); c = the coefficients of :func:`pair_coefficients`.
+
+    Plain Python, compiled twice: inlined into the CPU rows below and, as a device function,
+    into the CUDA kernels of :mod:`flagsim.kernels.stokes_cuda` (one formula for both)."""
+    e2, one, c2e2, c25e2, c25e4, c175e2, half, c15, c525e2 = c
+    r2 = dx * dx + dy * dy + dz * dz
+    ir = one / math.sqrt(r2 + e2)
+    ir2 = ir * ir
+    ir3 = ir2 * ir
+    ir5 = ir3 * ir2
+    ir7 = ir5 * ir2
+    fx, fy, fz = f
+    qx, qy, qz = q
+    a = (r2 + c2e2) * ir3
+    b = (fx * dx + fy * dy + fz * dz) * ir3
+    rot = (r2 + c25e2) * ir5
+    d1 = (c25e4 - c175e2 * r2 - half * r2 * r2) * ir7
+    d2 = (c15 * r2 + c525e2) * ir7 * (qx * dx + qy * dy + qz * dz)
+    return (
+        a * fx + b * dx + rot * (qy * dz - qz * dy),
+        a * fy + b * dy + rot * (qz * dx - qx * dz),
+        a * fz + b * dz + rot * (qx * dy - qy * dx),
+        rot * (fy * dz - fz * dy) + d1 * qx + d2 * dx,
+        rot * (fz * dx - fx * dz) + d1 * qy + d2 * dy,
+        rot * (fx * dy - fy * dx) + d1 * qz + d2 * dz,
+    )
+
+
+def u_pair(dx, dy, dz, f, q, c):  # pragma: no cover - compiled
+    """u only (Stokeslet + rotlet) of :func:`uw_pair`: about half its flops."""
+    e2, one, c2e2, c25e2 = c[0], c[1], c[2], c[3]
+    r2 = dx * dx + dy * dy + dz * dz
+    ir = one / math.sqrt(r2 + e2)
+    ir3 = ir * ir * ir
+    fx, fy, fz = f
+    qx, qy, qz = q
+    a = (r2 + c2e2) * ir3
+    b = (fx * dx + fy * dy + fz * dz) * ir3
+    rot = (r2 + c25e2) * ir3 * ir * ir
+    return (
+        a * fx + b * dx + rot * (qy * dz - qz * dy),
+        a * fy + b * dy + rot * (qz * dx - qx * dz),
+        a * fz + b * dz + rot * (qx * dy - qy * dx),
+    )
+
+
+def pair_coefficients(k):  # pragma: no cover - compiled
+    """The pair functions' coefficients from :func:`constants` ``k``, in its precision."""
+    e2 = k[0]
+    return (e2, k[3], k[4] * e2, k[5] * e2, k[5] * e2 * e2, k[6] * e2, k[7], k[8], k[9] * e2)
+
+
+_uw_pair = nb.njit(inline="always", **_JIT)(uw_pair)
+_u_pair = nb.njit(inline="always", **_JIT)(u_pair)
+_coefficients = nb.njit(inline="always", **_JIT)(pair_coefficients)
+
+
 @nb.njit(**_JIT)
 def _uw_row(i, t, s, g, m, k, out):  # pragma: no cover - compiled
-    """out[:, i] <- u (0:3) and w (3:6) at target i from every source (k: see _constants)."""
-    e2, scale, zero, one = k[0], k[1], k[2], k[3]
-    e4 = e2 * e2
-    c2e2, c25e2, c25e4, c175e2, half, c15, c525e2 = (
-        k[4] * e2,
-        k[5] * e2,
-        k[5] * e4,
-        k[6] * e2,
-        k[7],
-        k[8],
-        k[9] * e2,
-    )
-    xi = t[0, i]
-    yi = t[1, i]
-    zi = t[2, i]
-    sx, sy, sz = s[0], s[1], s[2]
+    """out[:, i] <- u (0:3) and w (3:6) at target i from every source (k: see constants)."""
+    c = _coefficients(k)
+    zero, scale = k[2], k[1]
+    xi, yi, zi = t[0, i], t[1, i], t[2, i]
+    ux = uy = uz = wx = wy = wz = zero
+    sx, sy, sz = s[0], s[1], s[2]  # 1-d views: the loop below vectorizes over sources
     gx, gy, gz = g[0], g[1], g[2]
     mx, my, mz = m[0], m[1], m[2]
-    ux = zero
-    uy = zero
-    uz = zero
-    wx = zero
-    wy = zero
-    wz = zero
     for j in range(sx.size):
-        dx = xi - sx[j]
-        dy = yi - sy[j]
-        dz = zi - sz[j]
-        r2 = dx * dx + dy * dy + dz * dz
-        ir = one / math.sqrt(r2 + e2)
-        ir2 = ir * ir
-        ir3 = ir2 * ir
-        ir5 = ir3 * ir2
-        ir7 = ir5 * ir2
-        fx = gx[j]
-        fy = gy[j]
-        fz = gz[j]
-        qx = mx[j]
-        qy = my[j]
-        qz = mz[j]
-        a = (r2 + c2e2) * ir3
-        b = (fx * dx + fy * dy + fz * dz) * ir3
-        c = (r2 + c25e2) * ir5
-        d1 = (c25e4 - c175e2 * r2 - half * r2 * r2) * ir7
-        d2 = (c15 * r2 + c525e2) * ir7 * (qx * dx + qy * dy + qz * dz)
-        ux += a * fx + b * dx + c * (qy * dz - qz * dy)
-        uy += a * fy + b * dy + c * (qz * dx - qx * dz)
-        uz += a * fz + b * dz + c * (qx * dy - qy * dx)
-        wx += c * (fy * dz - fz * dy) + d1 * qx + d2 * dx
-        wy += c * (fz * dx - fx * dz) + d1 * qy + d2 * dy
-        wz += c * (fx * dy - fy * dx) + d1 * qz + d2 * dz
+        du = _uw_pair(
+            xi - sx[j], yi - sy[j], zi - sz[j], (gx[j], gy[j], gz[j]), (mx[j], my[j], mz[j]), c
+        )
+        ux += du[0]
+        uy += du[1]
+        uz += du[2]
+        wx += du[3]
+        wy += du[4]
+        wz += du[5]
     out[0, i] = ux * scale
     out[1, i] = uy * scale
     out[2, i] = uz * scale
@@ -95,30 +121,20 @@ def _uw_row(i, t, s, g, m, k, out):  # pragma: no cover - compiled
 @nb.njit(**_JIT)
 def _u_row(i, t, s, g, m, k, out):  # pragma: no cover - compiled
     """out[:, i] <- u at target i (Stokeslet + rotlet) from every source."""
-    e2, scale, zero, one = k[0], k[1], k[2], k[3]
-    c2e2, c25e2 = k[4] * e2, k[5] * e2
-    xi = t[0, i]
-    yi = t[1, i]
-    zi = t[2, i]
-    sx, sy, sz = s[0], s[1], s[2]
+    c = _coefficients(k)
+    zero, scale = k[2], k[1]
+    xi, yi, zi = t[0, i], t[1, i], t[2, i]
+    ux = uy = uz = zero
+    sx, sy, sz = s[0], s[1], s[2]  # 1-d views: the loop below vectorizes over sources
     gx, gy, gz = g[0], g[1], g[2]
     mx, my, mz = m[0], m[1], m[2]
-    ux = zero
-    uy = zero
-    uz = zero
     for j in range(sx.size):
-        dx = xi - sx[j]
-        dy = yi - sy[j]
-        dz = zi - sz[j]
-        r2 = dx * dx + dy * dy + dz * dz
-        ir = one / math.sqrt(r2 + e2)
-        ir3 = ir * ir * ir
-        a = (r2 + c2e2) * ir3
-        b = (gx[j] * dx + gy[j] * dy + gz[j] * dz) * ir3
-        c = (r2 + c25e2) * ir3 * ir * ir
-        ux += a * gx[j] + b * dx + c * (my[j] * dz - mz[j] * dy)
-        uy += a * gy[j] + b * dy + c * (mz[j] * dx - mx[j] * dz)
-        uz += a * gz[j] + b * dz + c * (mx[j] * dy - my[j] * dx)
+        du = _u_pair(
+            xi - sx[j], yi - sy[j], zi - sz[j], (gx[j], gy[j], gz[j]), (mx[j], my[j], mz[j]), c
+        )
+        ux += du[0]
+        uy += du[1]
+        uz += du[2]
     out[0, i] = ux * scale
     out[1, i] = uy * scale
     out[2, i] = uz * scale
@@ -150,7 +166,7 @@ def _u_serial(t, s, g, m, k, out):  # pragma: no cover - compiled
         _u_row(i, t, s, g, m, k, out)
 
 
-def _constants(eps: float, mu: float, dtype) -> np.ndarray:
+def constants(eps: float, mu: float, dtype) -> np.ndarray:
     """eps^2, 1/(8 pi mu), 0, 1 and the kernel's coefficients, in the arrays' precision."""
     return np.array(
         [eps * eps, 1.0 / (8.0 * math.pi * mu), 0.0, 1.0, 2.0, 2.5, 1.75, 0.5, 1.5, 5.25],
@@ -163,13 +179,22 @@ def rs_uw_soa(t, s, g, m, eps: float, mu: float, out) -> None:
 
     All arrays float64, or all float32 (then the sums run in float32, ~2x the pairs/s)."""
     big = t.shape[1] * s.shape[1] >= PARALLEL_PAIRS
-    (_uw_threaded if big else _uw_serial)(t, s, g, m, _constants(eps, mu, out.dtype), out)
+    (_uw_threaded if big else _uw_serial)(t, s, g, m, constants(eps, mu, out.dtype), out)
 
 
 def rs_u_soa(t, s, g, m, eps: float, mu: float, out) -> None:
     """Velocity only at targets t (3, n) into out (3, n); precision as :func:`rs_uw_soa`."""
     big = t.shape[1] * s.shape[1] >= PARALLEL_PAIRS
-    (_u_threaded if big else _u_serial)(t, s, g, m, _constants(eps, mu, out.dtype), out)
+    (_u_threaded if big else _u_serial)(t, s, g, m, constants(eps, mu, out.dtype), out)
+
+
+def rs_sums(x, g, m, p, eps: float, mu: float, uw, u) -> None:
+    """One step's sums: uw (6, N) <- (u, w) at the sources x (3, N) from forces g and torques
+    m (3, N); u (3, T) <- u at the tracers p (3, T), skipped when there are none.  Precision
+    as :func:`rs_uw_soa`; :class:`flagsim.kernels.stokes_cuda.CudaSums` is its GPU twin."""
+    rs_uw_soa(x, x, g, m, eps, mu, uw)
+    if p.shape[1]:
+        rs_u_soa(p, x, g, m, eps, mu, u)
 
 
 def soa(a: np.ndarray) -> np.ndarray:
