@@ -122,3 +122,32 @@ def test_a_straight_filament_from_the_config_twirls_on_its_axis():
     eps, mu, length = float(ds.attrs["eps_um"]), 1e-6, float(ds.s.values[-1])
     drag = 2 * math.pi * mu * eps**2 * 2 * math.pi * 100.0 * length
     assert 1.0 < float(ds.motor_torque.values[-1, 0]) / drag < 1.25
+
+
+@pytest.mark.parametrize("on_fluid", [True, False], ids=["point", "anchored"])
+def test_flux_parts_split_the_loads_and_the_point_motor_is_force_free(on_fluid):
+    """`flagsim-bench flux-disks --by-part`: motor, hook, filament and contact loads sum to
+    the whole; with the point motor the tether's reaction makes the flagellum force-free
+    (internal forces telescope to the free end), anchored the motor node puts nothing in
+    and the filament's thrust is left unbalanced."""
+    from flagsim.cli.bench import flux_parts
+    from flagsim.config.build import build_scene_from, to_config
+
+    cfg = {**COARSE, "flagellum": {"filament": {"length": 2.94}}}
+    cfg["motor"] = {"tether_reaction_on_fluid": on_fluid}
+    model = Model(build_scene_from(to_config(cfg)))
+    state, dt = model.initial_state(), 1e-6
+    for i in range(2000):  # 2 ms: the motor has turned the hook and the filament follows
+        state = euler(model, state, i * dt, dt)
+    model.loads(state.X, state.D, 2000 * dt)
+    parts = flux_parts(model)
+    assert set(parts) == {"motor", "hook", "filament", "contact"}
+    np.testing.assert_allclose(sum(g for g, _ in parts.values()), model.g, rtol=0, atol=1e-18)
+    np.testing.assert_allclose(sum(m for _, m in parts.values()), model.m, rtol=0, atol=1e-18)
+    motor, filament = (np.abs(parts[k][0].sum(0)).max() for k in ("motor", "filament"))
+    net = np.abs(model.g.sum(0)).max()
+    assert filament > 0
+    if on_fluid:
+        assert motor > 0 and net < 1e-9 * motor
+    else:
+        assert motor == 0 and net > 1e-3 * filament

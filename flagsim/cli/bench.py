@@ -13,6 +13,7 @@
     flagsim-bench step-map RUN      # does a step amplify perturbations at RUN's state?
     flagsim-bench step-convergence RUN  # RUN's stepper at several steps from its state
     flagsim-bench flux-disks RUN    # the flux through disks of several sizes at RUN's state
+    flagsim-bench flux-disks RUN --by-part  # ... split by motor / hook / filament / contact
 
 Prints a Markdown table of medians over repeats; docs/performance.md quotes it.
 """
@@ -412,6 +413,20 @@ def _run_state(run: str, state_path: str | None, precision: str | None, override
     return config, model, data["X"], data["D"], t
 
 
+def _loaded_state(run: str, state_path: str | None):
+    """(model, X, t, disk centre, disk normal) at a run's state, the model holding that
+    state's loads (model.g, model.m, model.g_contact) as a frame's flux sees them."""
+    import h5py
+
+    from flagsim.dynamics.rhs import State
+
+    _, model, X, D, t = _run_state(run, state_path, None)
+    model.energy(State(X, D, np.zeros((0, 3))), t)
+    with h5py.File(f"{run}/result.h5", "r") as f:
+        centre, normal = np.asarray(f.attrs["flux_disk_center_um"]), f.attrs["flux_disk_normal"]
+    return model, X, t, centre, np.asarray(normal)
+
+
 def bench_flux_disks(
     run: str, state_path: str | None, radii: list[float], heights: list[float]
 ) -> list[dict]:
@@ -419,24 +434,57 @@ def bench_flux_disks(
     the normal from the run's own disk), all normal to it and centred on its axis, at a
     run's checkpoint or at a state: where a disk is put decides what "the flux" of several
     flagella is (docs/results.md)."""
-    import h5py
-
-    from flagsim.dynamics.rhs import State
     from flagsim.hydro import Disk, disk_flux
 
-    _, model, X, D, t = _run_state(run, state_path, None)
+    model, X, t, centre, normal = _loaded_state(run, state_path)
     sc = model.scene
-    model.energy(State(X, D, np.zeros((0, 3))), t)  # the loads of this state, as a frame's
-    with h5py.File(f"{run}/result.h5", "r") as f:
-        centre, normal = np.asarray(f.attrs["flux_disk_center_um"]), f.attrs["flux_disk_normal"]
     rows = []
     for h in heights:
         row = {"t_s": t, "height_um": h}
         for r in radii:
-            disk = Disk(tuple(centre + h * np.asarray(normal)), tuple(normal), r)
+            disk = Disk(tuple(centre + h * normal), tuple(normal), r)
             row[f"radius_{r:g}_um"] = disk_flux(
                 disk, X, model.g, model.m, sc.eps, sc.fluid.viscosity
             )
+        rows.append(row)
+    return rows
+
+
+def flux_parts(model) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """The loads (g, m) of the model's last state split by what applies them: the motor
+    nodes (the tether's reaction, with the point motor), the hooks' other nodes, the
+    filaments' (elastic), and the contact repulsion.  They sum to (model.g, model.m): the
+    flow, linear in the loads, splits the same way."""
+    sc = model.scene
+    hook = np.concatenate(
+        [sc.view(sc.s, f) <= fl.hook_length + 1e-9 for f, fl in enumerate(sc.flagella)]
+    )
+    motor = np.zeros(sc.n_nodes, dtype=bool)
+    motor[sc.motor_node[sc.motor_node >= 0]] = True
+    elastic = model.g - model.g_contact
+    parts = {}
+    for name, where in (("motor", motor), ("hook", hook & ~motor), ("filament", ~hook & ~motor)):
+        keep = where[:, None]
+        parts[name] = (np.where(keep, elastic, 0.0), np.where(keep, model.m, 0.0))
+    parts["contact"] = (model.g_contact.copy(), np.zeros_like(model.m))
+    return parts
+
+
+def bench_flux_parts(run: str, state_path: str | None, radii: list[float]) -> list[dict]:
+    """The flux through the run's disk and concentric ones of ``radii`` split by the part of
+    each flagellum whose loads drive it (:func:`flux_parts`), with each part's net force
+    along the disk's normal (pN): what a point motor's tether reaction adds (docs/results.md)."""
+    from flagsim.hydro import Disk, disk_flux
+
+    model, X, t, centre, normal = _loaded_state(run, state_path)
+    sc = model.scene
+    parts = flux_parts(model) | {"all": (model.g, model.m)}
+    rows = []
+    for name, (g, m) in parts.items():
+        row = {"t_s": t, "part": name, "force_along_normal_pN": float((g.sum(0) @ normal) * 1e3)}
+        for r in radii:
+            disk = Disk(tuple(centre), tuple(normal), r)
+            row[f"radius_{r:g}_um"] = disk_flux(disk, X, g, m, sc.eps, sc.fluid.viscosity)
         rows.append(row)
     return rows
 
@@ -861,6 +909,11 @@ def main(argv: list[str] | None = None) -> None:
         default=[-4.0, -2.0, 0.0, 2.0],
         help="um along the normal from the run's disk (0: its own)",
     )
+    fd.add_argument(
+        "--by-part",
+        action="store_true",
+        help="the run's disk only, the flux split by motor / hook / filament / contact loads",
+    )
     sub.add_parser("integrators", help="error against cost of Euler and Heun")
     sub.add_parser("peak", help="scalar FMA throughput (to infer the clock and FLOP peak)")
     args = p.parse_args(argv)
@@ -896,6 +949,8 @@ def main(argv: list[str] | None = None) -> None:
         except ValueError as e:
             p.error(str(e))
         print(_table(rows))
+    elif args.what == "flux-disks" and args.by_part:
+        print(_table(bench_flux_parts(args.run, args.state, args.radii)))
     elif args.what == "flux-disks":
         print(_table(bench_flux_disks(args.run, args.state, args.radii, args.heights)))
     elif args.what == "split":
