@@ -95,9 +95,15 @@ def fig6(ds, ax):
     ax2.legend(loc="upper right")
 
 
-def fig9(datasets, ax):
+def fig9(datasets, ax, window: float = 0.05):
+    """Flux over time per run, thin frame by frame and bold as a running mean over
+    ``window`` s (a bundle's whirling tips make it swing from frame to frame)."""
     for ds in datasets:
-        ax.plot(ds.time, ds.flux, label=f"{ds.sizes['flagellum']} flagella")
+        frames = max(1, round(window / float(ds.time[1] - ds.time[0])))
+        line = ax.plot(ds.time, ds.flux, lw=0.5, alpha=0.4)[0]
+        mean = ds.flux.rolling(time=frames, center=True).mean()
+        n = ds.sizes["flagellum"]
+        ax.plot(ds.time, mean, color=line.get_color(), label=f"{n} flagell{'a' if n > 1 else 'um'}")
     ax.set(xlabel="time (s)", ylabel="flux (um^3/s)", title="Fig. 9a")
     ax.legend()
 
