@@ -29,74 +29,49 @@ _u_pair = cuda.jit(device=True)(u_pair)
 _coefficients = cuda.jit(device=True)(pair_coefficients)
 
 
+def _kernel(pair, width: int, real):
+    """A kernel out[:width, i] <- the sum over the sources of ``pair`` at target i, for
+    arrays of numba type ``real``; ``pair`` a device function returning ``width`` values."""
+
+    @cuda.jit
+    def kernel(t, s, g, m, k, out):  # pragma: no cover - compiled
+        tile = cuda.shared.array((9, TILE), real)
+        i = cuda.grid(1)
+        c = _coefficients(k)
+        mine = i < t.shape[1]  # threads past the last target still load their tile column
+        xi = t[0, i] if mine else k[2]
+        yi = t[1, i] if mine else k[2]
+        zi = t[2, i] if mine else k[2]
+        acc = cuda.local.array(width, real)
+        for a in range(width):
+            acc[a] = k[2]
+        for start in range(0, s.shape[1], TILE):
+            _load(tile, s, g, m, start, cuda.threadIdx.x)
+            cuda.syncthreads()
+            for j in range(min(TILE, s.shape[1] - start)):
+                du = pair(
+                    xi - tile[0, j],
+                    yi - tile[1, j],
+                    zi - tile[2, j],
+                    (tile[3, j], tile[4, j], tile[5, j]),
+                    (tile[6, j], tile[7, j], tile[8, j]),
+                    c,
+                )
+                for a in range(width):
+                    acc[a] += du[a]
+            cuda.syncthreads()  # the tile is read by all before the next overwrites it
+        if mine:
+            for a in range(width):
+                out[a, i] = acc[a] * k[1]
+
+    return kernel
+
+
 @cache
 def _kernels(dtype: np.dtype):
-    """The (u, w) and u-only kernels for arrays of ``dtype``: out[:, i] at target i."""
+    """The (u, w) and the u-only kernels for arrays of ``dtype``."""
     real = nb.from_dtype(dtype)
-
-    @cuda.jit
-    def uw_kernel(t, s, g, m, k, out):  # pragma: no cover - compiled
-        tile = cuda.shared.array((9, TILE), real)
-        i = cuda.grid(1)
-        c = _coefficients(k)
-        mine = i < t.shape[1]
-        xi = t[0, i] if mine else k[2]
-        yi = t[1, i] if mine else k[2]
-        zi = t[2, i] if mine else k[2]
-        acc = cuda.local.array(6, real)
-        for a in range(6):
-            acc[a] = k[2]
-        for start in range(0, s.shape[1], TILE):
-            _load(tile, s, g, m, start, cuda.threadIdx.x)
-            cuda.syncthreads()
-            for j in range(min(TILE, s.shape[1] - start)):
-                du = _uw_pair(
-                    xi - tile[0, j],
-                    yi - tile[1, j],
-                    zi - tile[2, j],
-                    (tile[3, j], tile[4, j], tile[5, j]),
-                    (tile[6, j], tile[7, j], tile[8, j]),
-                    c,
-                )
-                for a in range(6):
-                    acc[a] += du[a]
-            cuda.syncthreads()
-        if mine:
-            for a in range(6):
-                out[a, i] = acc[a] * k[1]
-
-    @cuda.jit
-    def u_kernel(t, s, g, m, k, out):  # pragma: no cover - compiled
-        tile = cuda.shared.array((9, TILE), real)
-        i = cuda.grid(1)
-        c = _coefficients(k)
-        mine = i < t.shape[1]
-        xi = t[0, i] if mine else k[2]
-        yi = t[1, i] if mine else k[2]
-        zi = t[2, i] if mine else k[2]
-        acc = cuda.local.array(3, real)
-        for a in range(3):
-            acc[a] = k[2]
-        for start in range(0, s.shape[1], TILE):
-            _load(tile, s, g, m, start, cuda.threadIdx.x)
-            cuda.syncthreads()
-            for j in range(min(TILE, s.shape[1] - start)):
-                du = _u_pair(
-                    xi - tile[0, j],
-                    yi - tile[1, j],
-                    zi - tile[2, j],
-                    (tile[3, j], tile[4, j], tile[5, j]),
-                    (tile[6, j], tile[7, j], tile[8, j]),
-                    c,
-                )
-                for a in range(3):
-                    acc[a] += du[a]
-            cuda.syncthreads()
-        if mine:
-            for a in range(3):
-                out[a, i] = acc[a] * k[1]
-
-    return uw_kernel, u_kernel
+    return _kernel(_uw_pair, 6, real), _kernel(_u_pair, 3, real)
 
 
 @cuda.jit(device=True)
