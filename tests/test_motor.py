@@ -126,11 +126,10 @@ def test_a_straight_filament_from_the_config_twirls_on_its_axis():
 
 @pytest.mark.parametrize("on_fluid", [True, False], ids=["point", "anchored"])
 def test_flux_parts_split_the_loads_and_the_point_motor_is_force_free(on_fluid):
-    """`flagsim-bench flux-disks --by-part`: motor, hook, filament and contact loads sum to
-    the whole; with the point motor the tether's reaction makes the flagellum force-free
-    (internal forces telescope to the free end), anchored the motor node puts nothing in
-    and the filament's thrust is left unbalanced."""
-    from flagsim.cli.bench import flux_parts
+    """`Model.load_parts` (`flagsim-bench flux-disks --by-part`): motor, hook, filament and
+    contact loads sum to the whole; with the point motor the tether's reaction makes the
+    flagellum force-free (internal forces telescope to the free end), anchored the motor
+    node puts nothing in and the filament's thrust is left unbalanced."""
     from flagsim.config.build import build_scene_from, to_config
 
     cfg = {**COARSE, "flagellum": {"filament": {"length": 2.94}}}
@@ -140,7 +139,7 @@ def test_flux_parts_split_the_loads_and_the_point_motor_is_force_free(on_fluid):
     for i in range(2000):  # 2 ms: the motor has turned the hook and the filament follows
         state = euler(model, state, i * dt, dt)
     model.loads(state.X, state.D, 2000 * dt)
-    parts = flux_parts(model)
+    parts = model.load_parts()
     assert set(parts) == {"motor", "hook", "filament", "contact"}
     np.testing.assert_allclose(sum(g for g, _ in parts.values()), model.g, rtol=0, atol=1e-18)
     np.testing.assert_allclose(sum(m for _, m in parts.values()), model.m, rtol=0, atol=1e-18)

@@ -450,35 +450,16 @@ def bench_flux_disks(
     return rows
 
 
-def flux_parts(model) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """The loads (g, m) of the model's last state split by what applies them: the motor
-    nodes (the tether's reaction, with the point motor), the hooks' other nodes, the
-    filaments' (elastic), and the contact repulsion.  They sum to (model.g, model.m): the
-    flow, linear in the loads, splits the same way."""
-    sc = model.scene
-    hook = np.concatenate(
-        [sc.view(sc.s, f) <= fl.hook_length + 1e-9 for f, fl in enumerate(sc.flagella)]
-    )
-    motor = np.zeros(sc.n_nodes, dtype=bool)
-    motor[sc.motor_node[sc.motor_node >= 0]] = True
-    elastic = model.g - model.g_contact
-    parts = {}
-    for name, where in (("motor", motor), ("hook", hook & ~motor), ("filament", ~hook & ~motor)):
-        keep = where[:, None]
-        parts[name] = (np.where(keep, elastic, 0.0), np.where(keep, model.m, 0.0))
-    parts["contact"] = (model.g_contact.copy(), np.zeros_like(model.m))
-    return parts
-
-
 def bench_flux_parts(run: str, state_path: str | None, radii: list[float]) -> list[dict]:
     """The flux through the run's disk and concentric ones of ``radii`` split by the part of
-    each flagellum whose loads drive it (:func:`flux_parts`), with each part's net force
-    along the disk's normal (pN): what a point motor's tether reaction adds (docs/results.md)."""
+    each flagellum whose loads drive it (:meth:`~flagsim.dynamics.rhs.Model.load_parts`),
+    with each part's net force along the disk's normal (pN; 1 g um s^-2 = 1000 pN): what a
+    point motor's tether reaction adds (docs/results.md)."""
     from flagsim.hydro import Disk, disk_flux
 
     model, X, t, centre, normal = _loaded_state(run, state_path)
     sc = model.scene
-    parts = flux_parts(model) | {"all": (model.g, model.m)}
+    parts = model.load_parts() | {"all": (model.g, model.m)}
     rows = []
     for name, (g, m) in parts.items():
         row = {"t_s": t, "part": name, "force_along_normal_pN": float((g.sum(0) @ normal) * 1e3)}

@@ -185,6 +185,29 @@ class Model:
             self.m[self._silent] = 0.0
         return self.g, self.m
 
+    def load_parts(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        """The last :meth:`loads` (g, m) split by what applies them: "motor" (the motor
+        nodes: with the point motor, the tether's reaction), "hook" (the hooks' other
+        nodes), "filament" (their elastic loads) and "contact" (the repulsion).  They sum to
+        (g, m), so the flow, linear in the loads, splits the same way."""
+        sc = self.scene
+        hook = np.concatenate(
+            [sc.view(sc.s, f) <= fl.hook_length + 1e-9 for f, fl in enumerate(sc.flagella)]
+        )
+        motor = np.zeros(sc.n_nodes, dtype=bool)
+        motor[self._held] = True
+        elastic = self.g - self.g_contact
+        parts = {}
+        for name, where in (
+            ("motor", motor),
+            ("hook", hook & ~motor),
+            ("filament", ~hook & ~motor),
+        ):
+            keep = where[:, None]
+            parts[name] = (np.where(keep, elastic, 0.0), np.where(keep, self.m, 0.0))
+        parts["contact"] = (self.g_contact.copy(), np.zeros_like(self.m))
+        return parts
+
     @property
     def contact_pairs(self) -> int:
         """Number of point pairs of different flagella within D_m at the last loads."""

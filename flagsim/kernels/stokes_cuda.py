@@ -101,9 +101,7 @@ class CudaSums:
         self._device: dict[str, object] = {}
 
     def _to_device(self, name: str, a: np.ndarray):
-        d = self._device.get(name)
-        if d is None or d.shape != a.shape or d.dtype != a.dtype:
-            d = self._device[name] = cuda.device_array(a.shape, a.dtype)
+        d = self._buffer(name, a)
         d.copy_to_device(np.ascontiguousarray(a))
         return d
 
