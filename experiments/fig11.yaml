@@ -6,6 +6,10 @@ defaults:
 t_end: 1.0
 output:
   every: 5.0e-3
+# the steady state: a bundle (every pair of tips within 0.5 um) that has held for 0.1 s,
+# ten motor turns; a pair that never bundles runs to t_end
+stop:
+  bundled_for: 0.1
 hydra:
   sweeper:
     params:

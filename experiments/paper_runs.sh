@@ -10,13 +10,14 @@ cd "$(dirname "$0")/.."
 declare -A RUNS=(
   [fig8_v5]="experiment=fig8"                      # Figs. 8-9, four flagella, to 1 s
   [fig12_v5]="experiment=fig12"                    # Figs. 12 and 14, to 1.2 s
+  [fig13_v5]="experiment=fig13"                    # Figs. 13 and 14, to 1.2 s
   [fig8_n2]="experiment=fig8 scene.n=2"            # Fig. 9, two flagella
   [fig8_n3]="experiment=fig8 scene.n=3"            # Fig. 9, three flagella
   # Figs. 8-9 with the motor's tether reaction kept out of the fluid (docs/results.md: the
   # bundle's flux is what is left of the point motor's and the filaments' opposite parts)
   [fig8_anchored]="experiment=fig8 motor.tether_reaction_on_fluid=false"
 )
-ORDER=(fig8_v5 fig12_v5 fig8_anchored fig8_n2 fig8_n3)
+ORDER=(fig8_v5 fig12_v5 fig8_anchored fig13_v5 fig8_n2 fig8_n3)
 for name in "${@:-${ORDER[@]}}"; do
   start=$(date +%s)
   # the flux through several disks besides the default's (docs/results.md, Figs. 8-9)

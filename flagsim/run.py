@@ -22,6 +22,7 @@ from flagsim.simulation.guard import BlowupGuard
 from flagsim.simulation.loop import Simulation, steps_between
 from flagsim.simulation.output import MemoryWriter, NetCDFWriter, load_checkpoint
 from flagsim.simulation.progress import Progress, ProgressLog, interactive
+from flagsim.simulation.stops import BundleStop, bundled_since
 
 log = logging.getLogger("flagsim")
 
@@ -123,6 +124,11 @@ def simulate(
             resume_from=resume_from,
         )
     callbacks = [BlowupGuard(min(every, 100), config.solver.max_strain), writer]
+    if config.stop.bundled_for is not None:
+        since = None if output is None or not step0 else _bundled_since(output, step0 * dt, config)
+        tips = scene.offsets[1:] - 1
+        stop = config.stop
+        callbacks.append(BundleStop(every, tips, stop.bundle_distance, stop.bundled_for, since))
     show = config.output.progress if config.output.progress is not None else interactive()
     if show:
         callbacks.append(Progress(max(1, n_steps // 500), n_steps * dt))
@@ -165,7 +171,7 @@ def _comparable(config_yaml: str) -> dict:
     """A stored config, completed with the defaults of keys added since it was written,
     without the keys a resumed run may change."""
     c = _full(config_yaml)
-    for key in ("t_end", "resume"):
+    for key in ("t_end", "resume", "stop"):  # where to stop, not how to get there
         c.pop(key, None)
     c.get("output", {}).pop("overwrite", None)
     c.get("output", {}).pop("progress", None)
@@ -188,6 +194,15 @@ _READ_ONLY_BY = {
     "refresh": "implicit",
     "tolerance": "adaptive",
 }
+
+
+def _bundled_since(output: str | Path, t_resume: float, config: Config) -> float | None:
+    """When the tips of a resumed run last came together, from its frames before
+    ``t_resume`` (s), as :class:`BundleStop` saw them."""
+    with xr.open_dataset(output, engine="h5netcdf") as ds:
+        kept = ds.time.values < t_resume - 1e-9 * config.solver.dt
+        t, tips = ds.time.values[kept], ds.tip.values[kept]
+    return bundled_since(t, tips, config.stop.bundle_distance)
 
 
 def _killed_before_first_batch(output: str | Path) -> bool:
@@ -215,7 +230,7 @@ def _resume_point(output: str | Path, config_yaml: str):
         changed = ", ".join(f"{k} = {a!r} there, {b!r} now" for k, a, b in _differences(was, now))
         raise ConfigError(
             f"cannot resume {output}: it was made with a different configuration ({changed}; "
-            "on resume only t_end, output.flush_every and solver.merge may change, and "
+            "on resume only t_end, stop, output.flush_every and solver.merge may change, and "
             "output.flux.radii be set where none were recorded): set those keys as they were, "
             "or start afresh"
         )

@@ -36,6 +36,7 @@ BAD = [
     ("implicit clusters of no block", ["solver.merge=0"], r"solver\.merge must be"),
     ("an unknown backend", ["solver.backend=gpu"], r"solver\.backend: 'gpu'"),
     ("a flux disk of negative radius", ["output.flux.radii=[1.0,-2.0]"], r"flux\.radii must"),
+    ("a bundle that must hold for -1 s", ["stop.bundled_for=-1"], r"stop\.bundled_for must"),
     ("flagella overlapping at the start", ["scene=ring", "scene.radius=0.01"], r"overlap"),
     ("two flagella 0.05 um apart", ["scene=parallel", "scene.separation=0.05"], r"overlap"),
     (

@@ -276,3 +276,27 @@ def test_the_flux_through_disks_of_several_radii_may_be_added_on_resume(tmp_path
         flagsim.simulate({**other, "t_end": 3e-3, "resume": True}, output=out)
     with pytest.raises(ConfigError, match=r"output\.flux\.radii must be a positive number"):
         flagsim.simulate({**TINY, "output": {"flux": {"radii": [-1.0]}}})
+
+
+def test_a_bundled_run_stops_once_its_bundle_has_held_and_a_resumed_one_where_it_would(tmp_path):
+    """``stop.bundled_for``: two parallel flagella 1.2 um apart count as bundled from t = 0
+    for a bundle distance of 5 um, so the run ends at the first frame 6e-4 s on (not t_end),
+    saying why; resumed from a result cut at 4e-4 s, it still ends at 6e-4 s (the hold counts
+    from the frames on file); with the paper's 0.5 um it runs to t_end."""
+    cfg = {
+        **TINY,
+        "t_end": 2e-3,
+        "scene": {"layout": "parallel"},
+        "output": {"every": 2e-4, "flush_every": 1},
+        "stop": {"bundled_for": 6e-4, "bundle_distance": 5.0},
+    }
+    ds = flagsim.simulate(cfg)
+    assert ds.time.values[-1] == pytest.approx(6e-4)
+    assert ds.attrs["stop_reason"] == "bundled" and ds.attrs["complete"] == 0
+    out = tmp_path / "r.h5"
+    flagsim.simulate({**cfg, "t_end": 4e-4}, output=out)
+    resumed = flagsim.simulate({**cfg, "resume": True}, output=out)
+    assert resumed.time.values[-1] == pytest.approx(6e-4)
+    assert resumed.attrs["stop_reason"] == "bundled"
+    apart = flagsim.simulate({**cfg, "stop": {"bundled_for": 6e-4}})
+    assert apart.time.values[-1] == pytest.approx(2e-3) and apart.attrs["complete"] == 1

@@ -13,17 +13,15 @@ import itertools
 import numpy as np
 import xarray as xr
 
+from flagsim.simulation.stops import pair_distances
+
 MEET_UM = 0.2
 BUNDLE_UM = 0.5
 
 
 def tip_distances(ds: xr.Dataset) -> np.ndarray:
     """(time, pair) distances between the free ends of every pair of flagella (um)."""
-    tip = ds.tip.values
-    pairs = list(itertools.combinations(range(tip.shape[1]), 2))
-    if not pairs:
-        return np.zeros((tip.shape[0], 0))
-    return np.stack([np.linalg.norm(tip[:, a] - tip[:, b], axis=-1) for a, b in pairs], axis=1)
+    return pair_distances(ds.tip.values)
 
 
 def closest_approach(ds: xr.Dataset) -> np.ndarray:

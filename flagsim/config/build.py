@@ -247,6 +247,9 @@ def check(c: Config) -> None:
     vector("output.flux.normal", c.output.flux.normal)
     if c.output.flux.normal is not None and not any(c.output.flux.normal):
         errors.append("output.flux.normal must be a non-zero vector")
+    if c.stop.bundled_for is not None:
+        positive("stop.bundled_for", c.stop.bundled_for)
+    positive("stop.bundle_distance", c.stop.bundle_distance)
     if errors:
         raise ConfigError("invalid configuration:\n  - " + "\n  - ".join(errors))
 

@@ -192,6 +192,18 @@ class OutputConfig:
 
 
 @dataclass
+class StopConfig:
+    # end the run early once every pair of free ends (tips) has stayed within
+    # `bundle_distance` for this long, s (null: run to t_end).  A bundle that holds is the
+    # steady state of Figs. 10-11, and the dearest part of a run: their sweeps stop there.
+    # Checked at output frames; a run without two flagella never stops on it
+    bundled_for: float | None = None
+    # um: a bundle is complete when every pair of tips is this close (the default of
+    # flagsim.analysis.metrics, docs/analysis.md)
+    bundle_distance: float = 0.5
+
+
+@dataclass
 class Config:
     scene: SceneConfig = field(default_factory=SceneConfig)
     flagellum: FlagellumConfig = field(default_factory=FlagellumConfig)
@@ -203,6 +215,7 @@ class Config:
     discretization: DiscretizationConfig = field(default_factory=DiscretizationConfig)
     solver: SolverConfig = field(default_factory=SolverConfig)
     output: OutputConfig = field(default_factory=OutputConfig)
+    stop: StopConfig = field(default_factory=StopConfig)
     t_end: float = 0.01  # simulated time, s
     resume: bool = False  # continue an existing result from its checkpoint (same config)
 

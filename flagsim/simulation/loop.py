@@ -2,7 +2,7 @@
 
 A callback is any object with an integer ``every`` (run every that many steps, and at step
 0) and ``__call__(sim)``; it may also have ``finish(sim)``, called once when the loop ends,
-normally or not.
+normally or not, and may end the run early with ``sim.stop(reason)``.
 """
 
 from __future__ import annotations
@@ -48,13 +48,21 @@ class Simulation:
         self.step = step0
         self.state = state
         self.callbacks = list(callbacks)
-        # why the run stopped early ("hook folded", "blew up"); set by whoever stops it
+        # why the run stopped early ("hook folded", "blew up", "bundled"); set by whoever
+        # stops it
         self.stop_reason = ""
+        self._stopped = False
 
     @property
     def t(self) -> float:
         """Simulated time (s); computed from the step count so it does not drift."""
         return self.step * self.dt
+
+    def stop(self, reason: str) -> None:
+        """End the run after this step, before ``n_steps``, for ``reason`` (a callback's
+        verdict that the run has answered its question)."""
+        self.stop_reason = reason
+        self._stopped = True
 
     def _notify(self) -> None:
         for cb in self.callbacks:
@@ -64,7 +72,7 @@ class Simulation:
     def run(self) -> Simulation:
         try:
             self._notify()
-            while self.step < self.n_steps:
+            while self.step < self.n_steps and not self._stopped:
                 self.state = self.stepper(self.model, self.state, self.t, self.dt)
                 self.step += 1
                 self._notify()
