@@ -177,3 +177,43 @@ def test_every_multi_flagella_experiment_runs_through_first_contact_at_quick(pat
         assert np.abs(model.sigma).max() < solver.max_strain
     assert touched > 0 and stepper.rejected == 0
     assert np.isfinite(state.X).all()
+
+
+def test_a_substep_that_overshoots_a_contact_is_rejected_not_left_to_the_guard():
+    """Fig. 10's pair at quick (hook 120 nm at a/40), from its state at 0.424 s, where a
+    contact pair split between two implicit clusters overshoots at 0.425 s: accepted, its
+    substeps strained the rod at the contact from 0.02 to 0.27 in four, and the guard stopped
+    the sweep's job there (shear + stretch 82 % of the elastic energy).  Checked here both
+    ways, so that the reproduction cannot silently vanish: with the strain check off the
+    overshoot happens, with it (the default) the first jump is rejected and redone with
+    grown clusters, and the strains stay a rod's (0.02)."""
+    from hydra import compose, initialize_config_dir
+
+    from flagsim.cli.main import CONF
+    from flagsim.config.build import build_scene_from, to_config
+    from flagsim.config.schema import register
+    from flagsim.dynamics.implicit import LinearlyImplicit
+    from flagsim.dynamics.rhs import Model, State
+
+    data = np.load(Path(__file__).parent / "data" / "fig10_quick_overshoot.npz")
+    register()
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        overrides = [*data["overrides"].tolist(), "resolution=quick"]
+        cfg = to_config(OmegaConf.to_container(compose("config", overrides), resolve=True))
+    model = Model(build_scene_from(cfg), cfg.solver.precision)
+    memory = {k.removeprefix("stepper_"): data[k] for k in data.files if k.startswith("stepper_")}
+    dt = cfg.solver.dt
+    largest = {}
+    for jump in (np.inf, LinearlyImplicit().max_strain_jump):
+        stepper = LinearlyImplicit(block=cfg.solver.block, max_strain_jump=jump)
+        stepper.recall(memory)
+        state, t, largest[jump] = State(data["X"], data["D"], np.zeros((0, 3))), float(data["t"]), 0
+        rejected = stepper.rejected
+        for _ in range(110):
+            state = stepper(model, state, t, dt)
+            t += dt
+            largest[jump] = max(largest[jump], np.abs(model.sigma).max())
+        if np.isfinite(jump):
+            assert stepper.rejected > rejected
+    assert largest[np.inf] > 0.2  # the overshoot, as in the sweep
+    assert min(largest.values()) < 0.025

@@ -341,8 +341,8 @@ def test_a_contact_after_the_factorization_is_added_exactly_by_a_low_rank_update
     updated._factor(model, state, h)  # no contact stiffness in it
     model.pairs = pairs
     updated._cover(model, state, h, pairs)
-    assert updated.factorizations == 1 and updated._update is not None
     got, _ = updated._solve(model, state, t, h, scheduled=False)
+    assert updated.factorizations == 1 and updated._update is not None
     np.testing.assert_allclose(got, expected, rtol=0, atol=1e-9 * np.abs(expected).max())
 
 

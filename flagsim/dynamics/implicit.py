@@ -64,7 +64,7 @@ from flagsim.kernels.implicit import (
     cluster_solve,
     contact_columns,
 )
-from flagsim.kernels.rod import corotate, rotate_frames
+from flagsim.kernels.rod import corotate, rotate_frames, strains
 from flagsim.model.scene import Scene
 
 
@@ -240,6 +240,7 @@ class LinearlyImplicit:
         max_update: int = 96,
         max_move: float = 2.0,
         max_turn: float = 1.0,
+        max_strain_jump: float = 0.01,
         max_halvings: int = 10,
         max_stale_turn: float = 0.5,
         wobble: float = 1e-2,
@@ -255,6 +256,7 @@ class LinearlyImplicit:
         self.max_update = max_update
         self.max_move = max_move
         self.max_turn = max_turn
+        self.max_strain_jump = max_strain_jump
         self.max_halvings = max_halvings
         self.max_stale_turn = max_stale_turn
         self.wobble = wobble
@@ -315,6 +317,7 @@ class LinearlyImplicit:
         self._cluster_of = (members, cstart, cluster)
         self._pairs_factored = np.unique(_pair_keys(model.pairs, sc.n_nodes))
         self._update = None  # rank-one terms for contacts since the factorization
+        self._pending = None  # this substep's new terms (V rows, U columns), not yet solved
         try:
             self._lu = ClusterLU(blocks, offset, *coupling, members, cstart)
         except np.linalg.LinAlgError:  # exactly singular: a failed step
@@ -339,8 +342,8 @@ class LinearlyImplicit:
         for a pair across clusters, each point's own block gains -k e e^T (two terms).  The
         solve takes them by the Woodbury identity.  In Fig. 8's tight bundle (0.545 s,
         clusters of 16 blocks) new pairs come most steps, ~1.3 terms a step; a refresh there
-        costs ~1 s, the terms of a step one solve of all their columns together (~20 ms,
-        clusters they do not reach skipped) when they come and nothing after.  Past
+        costs ~1 s, the terms of a step a few more columns in the substep's own solve (one
+        sweep of the factors for all) when they come and nothing after.  Past
         ``max_update`` terms, a refresh instead (at 24, 21 of 29 refreshes in 400 steps).
         """
         sc = model.scene
@@ -377,8 +380,11 @@ class LinearlyImplicit:
             state.X, members, cstart, cluster, self._held, self._slip, nodes, dirs, h * ks,
             sc.eps, sc.fluid.viscosity, U,
         )  # fmt: skip
-        ref = np.where(self._covered[:, None, None], state.D, self._D_factored)
-        Z = self._apply_inverse(state.D, ref, U)
+        self._pending = (V, U)  # solved with the substep's right-hand side (_solve)
+
+    def _take(self, V: np.ndarray, Z: np.ndarray) -> None:
+        """Add terms with rows V (m, 6N) and solved columns Z = A^-1 U (6N, m) to the
+        Woodbury update."""
         if self._update is not None:
             V = np.vstack([self._update[0], V])
             Z = np.hstack([self._update[1], Z])
@@ -416,7 +422,15 @@ class LinearlyImplicit:
         nodes, motor = model.motor_increments(t, t + h)
         rhs[nodes] = motor
         ref = np.where(self._covered[:, None, None], state.D, self._D_factored)
-        x = self._apply_inverse(state.D, ref, rhs.ravel())
+        # new contacts' columns in the same solve: the factors are read once for all
+        b = rhs.reshape(-1, 1)
+        if self._pending is not None:
+            b = np.hstack([b, self._pending[1]])
+        y = self._apply_inverse(state.D, ref, b)
+        x = y[:, 0]
+        if self._pending is not None:
+            self._take(self._pending[0], y[:, 1:])
+            self._pending = None
         if self._update is not None:  # Woodbury: (A + U V^T)^-1 = A^-1 - Z C^-1 V^T A^-1
             V, Z, C_inv = self._update
             x -= Z @ (C_inv @ (V @ x))
@@ -429,6 +443,25 @@ class LinearlyImplicit:
         move = np.abs(dq[:, :3]).max(initial=0.0) / model.scene.eps
         turn = np.sqrt((dq[:, 3:] ** 2).sum(axis=1)).max(initial=0.0)
         return move <= self.max_move and turn <= self.max_turn
+
+    def _strained(self, model: Model, new: State) -> bool:
+        """Whether the substep to ``new`` raised the largest shear/stretch strain by more than
+        ``max_strain_jump``; asked only while the watch sees the point velocities zigzag,
+        growing, two substeps in a row (:meth:`_watch`).  A mode of the step map that
+        doubles a substep outruns the watch's eight: Fig. 10's pair at quick (120 nm hook
+        at a/40, 0.425 s), a contact pair split between two clusters (only each point's own
+        block implicit, so their relative motion half explicit), grew its largest move a
+        substep 0.0015 -> 0.077 um in nine substeps and its strain at the contact 0.02,
+        0.037, 0.086, 0.12, 0.27 in the last four, which stopped the sweep's job on the
+        guard.  Such a substep is rejected at its first jump, and the remedy grows the
+        clusters.  Physical strains change by ~1e-4 a substep, by < 5e-3 in Fig. 8's tight
+        bundle at the paper's physics, and by up to 0.03 as a coarse rod relaxes from far
+        out of equilibrium, smoothly: without the zigzag that is not a failed substep."""
+        sc = model.scene
+        omega, sigma = np.empty_like(model.omega), np.empty_like(model.sigma)
+        strains(new.X, new.D, sc.seg, sc.ds, omega, sigma)
+        before = np.abs(model.sigma).max(initial=0.0)  # of the state the substep left
+        return not np.abs(sigma).max(initial=0.0) <= before + self.max_strain_jump
 
     def memory(self) -> dict[str, np.ndarray]:
         """What a checkpoint keeps so that a resumed run repeats this one (the factorization
@@ -525,14 +558,17 @@ class LinearlyImplicit:
             h = self.h if t + self.h < t_end + 1e-9 * dt else t_end - t
             dq, U = self._solve(model, state, t, h, scheduled)
             scheduled = False
-            if dq is None:
+            new = None if dq is None else _moved(model, state, dq, h, U, t + h)
+            if new is not None and self._growing >= 2 and self._strained(model, new):
+                new = None
+            if new is None:
                 self.rejected += 1
                 self._lu = None
                 self._remedy(h, t, dt)
                 continue
             if self._watch(dq, h, model.scene.eps):
                 self._remedy(h, t, dt)  # the mode is still small: keep this substep
-            state = _moved(model, state, dq, h, U, t + h)
+            state = new
             t += h
             self.accepted += 1
             if self.h < dt:

@@ -169,14 +169,19 @@ def cluster_solve(lu, lu_start, piv, bstart, dofs, b, out):  # pragma: no cover 
     (6N, k), from LAPACK's getrf of each B_q: ``lu`` the packed factors (block q
     column-major at lu[lu_start[q]:], n_q x n_q, n_q = bstart[q + 1] - bstart[q]), ``piv``
     its row interchanges (0-based, at piv[bstart[q]:]), ``dofs`` the unknowns of the
-    clusters in order.  Column by column (contiguous in the factors), the k right-hand sides
-    together.  Sums in float64 whatever the factors' precision."""
+    clusters in order.  The k right-hand sides together, each factor column read once for
+    all of them (a big cluster's factors do not fit in cache: the sweep is memory-bound).
+    Sums in float64 whatever the factors' precision."""
     k = b.shape[1]
     for q in nb.prange(bstart.size - 1):
         n, lo, base = bstart[q + 1] - bstart[q], bstart[q], lu_start[q]
-        x = np.empty((n, k))
+        # right-hand side c at x[c * m:][:n], for contiguous sweeps; m > n so that the k of
+        # them do not fall on the same cache sets (rows a multiple of 4 kB apart share them)
+        m = n + 24
+        x = np.empty(k * m)
         for i in range(n):
-            x[i] = b[dofs[lo + i]]
+            for c in range(k):
+                x[c * m + i] = b[dofs[lo + i], c]
         if not x.any():  # a contact's column reaches a few clusters: the rest solve to 0
             for i in range(n):
                 out[dofs[lo + i]] = 0.0
@@ -185,51 +190,60 @@ def cluster_solve(lu, lu_start, piv, bstart, dofs, b, out):  # pragma: no cover 
             p = piv[lo + i]
             if p != i:
                 for c in range(k):
-                    x[i, c], x[p, c] = x[p, c], x[i, c]
-        if k == 1:  # a step's solve
-            v = x[:, 0].copy()
-            _substitute(lu, base, n, v)
-            x[:, 0] = v
-        else:
-            _substitute_many(lu, base, n, x)
+                    x[c * m + i], x[c * m + p] = x[c * m + p], x[c * m + i]
+        _substitute(lu, base, n, x, m, k)
         for i in range(n):
-            out[dofs[lo + i]] = x[i]
+            for c in range(k):
+                out[dofs[lo + i], c] = x[c * m + i]
+
+
+_CHUNK = 512  # rows of x swept together: k rows of them stay in L1 over a tile of columns
+_TILE = 16  # factor columns per tile
 
 
 @nb.njit(**_JIT)
-def _substitute(lu, base, n, x):  # pragma: no cover - compiled
-    """x <- U^-1 L^-1 x, the factors column-major at lu[base:].  The sweeps run over
-    slices, which Numba knows contiguous and vectorizes (2.3x the indexed loops)."""
-    for j in range(n):  # L y = x, unit diagonal
-        xj, seg, rest = x[j], lu[base + j * n + j + 1 : base + j * n + n], x[j + 1 :]
-        for i in range(seg.size):
-            rest[i] -= seg[i] * xj
-    for j in range(n - 1, -1, -1):  # U z = y
-        x[j] /= lu[base + j * n + j]
-        xj, seg, head = x[j], lu[base + j * n : base + j * n + j], x[:j]
-        for i in range(j):
-            head[i] -= seg[i] * xj
+def _substitute(lu, base, n, x, m, k):  # pragma: no cover - compiled
+    """Each of the k vectors x[c * m:][:n] <- U^-1 L^-1 it, the factors column-major at
+    lu[base:].
 
-
-@nb.njit(**_JIT)
-def _substitute_many(lu, base, n, x):  # pragma: no cover - compiled
-    """The columns of x (n, k) <- U^-1 L^-1 x, the factors read once for all of them."""
-    k = x.shape[1]
-    for j in range(n):
-        seg = lu[base + j * n + j + 1 : base + j * n + n]
-        for i in range(seg.size):
-            f = seg[i]
+    Blocked, as a triangular solve with a few right-hand sides is best done: the triangle of
+    a tile of ``_TILE`` columns is solved first, then the rows below (above, for U) are
+    updated by the whole tile, chunk by chunk, so that each chunk of x stays in L1 while the
+    tile's columns pass over it and each factor entry is read once for all k vectors (a big
+    cluster's factors do not fit in cache: the sweep is memory-bound).  The inner loops run
+    over contiguous slices, which Numba vectorizes."""
+    for j0 in range(0, n, _TILE):  # L y = x, unit diagonal
+        j1 = min(j0 + _TILE, n)
+        for j in range(j0, j1):  # the tile's own triangle
             for c in range(k):
-                x[j + 1 + i, c] -= f * x[j, c]
-    for j in range(n - 1, -1, -1):
-        d = lu[base + j * n + j]
-        for c in range(k):
-            x[j, c] /= d
-        seg = lu[base + j * n : base + j * n + j]
-        for i in range(j):
-            f = seg[i]
+                xj = x[c * m + j]
+                for i in range(j + 1, j1):
+                    x[c * m + i] -= lu[base + j * n + i] * xj
+        for i0 in range(j1, n, _CHUNK):  # the rows below it
+            i1 = min(i0 + _CHUNK, n)
+            for j in range(j0, j1):
+                seg = lu[base + j * n + i0 : base + j * n + i1]
+                for c in range(k):
+                    xj, rest = x[c * m + j], x[c * m + i0 : c * m + i1]
+                    for i in range(seg.size):
+                        rest[i] -= seg[i] * xj
+    for j1 in range(n, 0, -_TILE):  # U z = y
+        j0 = max(j1 - _TILE, 0)
+        for j in range(j1 - 1, j0 - 1, -1):
+            d = lu[base + j * n + j]
             for c in range(k):
-                x[i, c] -= f * x[j, c]
+                x[c * m + j] /= d
+                xj = x[c * m + j]
+                for i in range(j0, j):
+                    x[c * m + i] -= lu[base + j * n + i] * xj
+        for i0 in range(0, j0, _CHUNK):  # the rows above it
+            i1 = min(i0 + _CHUNK, j0)
+            for j in range(j0, j1):
+                seg = lu[base + j * n + i0 : base + j * n + i1]
+                for c in range(k):
+                    xj, head = x[c * m + j], x[c * m + i0 : c * m + i1]
+                    for i in range(seg.size):
+                        head[i] -= seg[i] * xj
 
 
 @nb.njit(parallel=True, **_JIT)
