@@ -52,19 +52,48 @@ def fig7(table, ax):
     _pitch_radius_map(table, "mean_bend_energy", ax, "Fig. 7a (bend)", "bend energy")
 
 
+def _hook(r) -> str:
+    return f"{1e3 * r['flagellum.hook.length']:.0f} nm, a/{1 / r['flagellum.hook.bend_ratio']:.0f}"
+
+
+def _markdown(rows: pd.DataFrame) -> str:
+    lines = ["| " + " | ".join(rows.columns) + " |", "|" + "---|" * rows.shape[1]]
+    lines += ["| " + " | ".join(str(v) for v in r) + " |" for r in rows.itertuples(index=False)]
+    return "\n".join(lines)
+
+
+def _stopped(r) -> str:
+    return f"{r.t_end_s:.3f} ({r.stop_reason})" if isinstance(r.stop_reason, str) else "end"
+
+
 def fig10(table, ax):
-    table = table.sort_values(["flagellum.hook.length", "flagellum.hook.bend_ratio"])
-    labels = []
+    """Onset-to-completion bars; prints their table."""
+    table = table.sort_values(
+        ["flagellum.hook.length", "flagellum.hook.bend_ratio"], ascending=[True, False]
+    )
     for i, (_, r) in enumerate(table.iterrows()):
         ax.plot([r.bundle_onset_s, r.bundle_complete_s], [i, i], lw=6)
-        labels.append(
-            f"{1e3 * r['flagellum.hook.length']:.0f} nm, a/{1 / r['flagellum.hook.bend_ratio']:.0f}"
-        )
-    ax.set_yticks(range(len(labels)), labels)
+    ax.set_yticks(range(len(table)), [_hook(r) for _, r in table.iterrows()])
+    ax.invert_yaxis()
     ax.set(xlabel="time (s)", title="Fig. 10: bundle onset to completion")
+    print(
+        _markdown(
+            pd.DataFrame(
+                {
+                    "hook": [_hook(r) for _, r in table.iterrows()],
+                    "first meeting (s)": table.bundle_onset_s.round(3),
+                    "complete (s)": table.bundle_complete_s.round(3),
+                    "duration (s)": table.bundle_duration_s.round(3),
+                    "largest hook angle (deg)": table.max_hook_angle_deg.round(1),
+                    "stopped at (s)": [_stopped(r) for _, r in table.iterrows()],
+                }
+            )
+        )
+    )
 
 
 def fig11(table, ax):
+    """Steady tip distance over 2 phi, a curve per hook modulus; prints its table."""
     for ratio, rows in table.groupby("flagellum.hook.bend_ratio"):
         rows = rows.sort_values("scene.half_angle")
         ax.plot(
@@ -75,6 +104,14 @@ def fig11(table, ax):
         )
     ax.set(xlabel="2 phi (degrees)", ylabel="steady tip distance (um)", title="Fig. 11b")
     ax.legend()
+    grid = table.pivot_table(
+        index="scene.half_angle", columns="flagellum.hook.bend_ratio",
+        values="steady_tip_distance_um",
+    ).sort_index(axis=1, ascending=False)  # fmt: skip
+    grid = grid.round(2).reset_index()
+    grid.columns = ["2 phi (deg)", *[f"a/{1 / c:.0f}" for c in grid.columns[1:]]]
+    grid["2 phi (deg)"] = (2 * grid["2 phi (deg)"]).astype(int)
+    print(_markdown(grid))
 
 
 def fig5(ds, axes):
