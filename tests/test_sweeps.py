@@ -51,12 +51,15 @@ def test_fig10_sweep_through_joblib_becomes_the_bundling_table(tmp_path):
         assert column in table
     png = tmp_path / "fig10.png"
     figures = Path(__file__).resolve().parents[1] / "experiments" / "figures.py"
-    subprocess.run(
+    drawn = subprocess.run(
         [sys.executable, str(figures), "fig10", str(tmp_path / "summary.csv"), "-o", str(png)],
         check=True,
         capture_output=True,
+        text=True,
     )
     assert png.stat().st_size > 10_000
+    rows = [line for line in drawn.stdout.splitlines() if line.startswith("| ")]
+    assert len(rows) == 1 + 12 and rows[1].startswith("| 60 nm, a/10 |")  # header, jobs
     # parallel motors 1.2 um apart: the tips start about that far apart
     assert table.final_tip_distance_um.between(1.0, 1.4).all()
 
@@ -100,3 +103,32 @@ def test_every_experiment_composes(name, tmp_path):
     )
     assert p.returncode == 0, p.stderr
     assert "t_end" in p.stdout
+
+
+def test_fig11_prints_the_steady_tip_distance_over_2phi_and_the_hook_modulus(tmp_path):
+    """The table beside Fig. 11b: a row per 2 phi (twice the swept half angle), a column per
+    hook modulus, stiffest first, each cell that job's steady tip distance."""
+    table = pd.DataFrame(
+        [
+            {
+                "scene.half_angle": phi,
+                "flagellum.hook.bend_ratio": r,
+                "steady_tip_distance_um": phi + r,
+            }
+            for phi in (5, 10)
+            for r in (0.1, 0.0125)
+        ]
+    )
+    table.to_csv(tmp_path / "summary.csv", index=False)
+    figures = Path(__file__).resolve().parents[1] / "experiments" / "figures.py"
+    drawn = subprocess.run(
+        [sys.executable, str(figures), "fig11", str(tmp_path / "summary.csv"), "-o",
+         str(tmp_path / "fig11.png")],
+        check=True, capture_output=True, text=True,
+    )  # fmt: skip
+    rows = [line for line in drawn.stdout.splitlines() if line.startswith("| ")]
+    assert rows == [
+        "| 2 phi (deg) | a/10 | a/80 |",
+        "| 10 | 5.1 | 5.01 |",
+        "| 20 | 10.1 | 10.01 |",
+    ]
