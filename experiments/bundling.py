@@ -61,17 +61,14 @@ def table(
         to_tip = np.linalg.norm(np.delete(tip, f, axis=1) - tip[:, f : f + 1], axis=-1)
     for k in keep:
         d, where = closest_points(ds.X.values[k], ds.s.values)
+        mean, largest = (f"{tips[k].mean():.3f}", f"{tips[k].max():.3f}") if tips.size else "--"
         lines.append(
-            f"| {t[k]:.3f} | {tips[k].mean():.3f} | {tips[k].max():.3f} | {d:.3f} | {where} "
+            f"| {t[k]:.3f} | {mean} | {largest} | {f'{d:.3f}' if where else '-'} | {where or '-'} "
             f"| {1e3 * force[k]:.3g} | {float(ds.flux.values[k]):.2f} |"
             + (f" {apart[k]:.4f} |" if other else "")
             + (" " + " ".join(f"{x:.2f}" for x in to_tip[k]) + " |" if to is not None else "")
         )
     return "\n".join(lines)
-
-
-def _mean(flux: np.ndarray) -> str:
-    return f"{flux.mean():.2f} um^3/s" if flux.size else "-"
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -92,6 +89,9 @@ def footer(ds: xr.Dataset) -> str:
     """When the flagella first met and when the bundle was complete (the definitions of
     flagsim.analysis.metrics), the mean flux before and after, and how the run ended."""
     row, t, flux = summary(ds), ds.time.values, ds.flux.values
+    status = f"run complete: {ds.attrs.get('complete')}, stop: {ds.attrs.get('stop_reason', '')}"
+    if "bundle_complete_s" not in row:  # one flagellum: nothing to bundle
+        return f"one flagellum: mean flux (t = 0 left out) {_mean(flux[1:])}\n{status}"
     done = row["bundle_complete_s"]
     before = flux[t < row["bundle_onset_s"]] if np.isfinite(row["bundle_onset_s"]) else flux
     after = flux[t >= done] if np.isfinite(done) else flux[:0]
@@ -100,7 +100,7 @@ def footer(ds: xr.Dataset) -> str:
         f"bundle complete (every pair of tips within {BUNDLE_UM} um): {done:.3f} s",
         f"mean flux before the first meeting (t = 0 left out) {_mean(before[1:])}; from "
         f"completion on {_mean(after)} ({after.size} frames)",
-        f"run complete: {ds.attrs.get('complete')}, stop: {ds.attrs.get('stop_reason', '')}",
+        status,
     ]
     return "\n".join(lines)
 

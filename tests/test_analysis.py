@@ -166,3 +166,28 @@ def test_the_bundling_footer_reads_first_meeting_and_completion_off_the_tips():
     assert "0.2 um): 0.100 s" in text and "0.5 um): 0.200 s" in text
     assert "before the first meeting (t = 0 left out) -" in text
     assert "from completion on 7.00 um^3/s (1 frames)" in text
+
+
+def test_the_bundling_table_of_one_flagellum_has_no_pairs_and_no_traceback(tmp_path):
+    """`experiments/bundling.py` on a one-flagellum result (Fig. 9's n = 1 job): dashes
+    where pairs would be, its mean flux in the footer."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    import flagsim
+
+    cfg = {"t_end": 2e-5, "output": {"every": 1e-5}, "discretization": {"ds": 0.1}}
+    ds = flagsim.simulate({**cfg, "solver": {"integrator": "euler", "dt": 1e-6}})
+    out = tmp_path / "one.h5"
+    ds.to_netcdf(out, engine="h5netcdf")
+    script = Path(__file__).parents[1] / "experiments" / "bundling.py"
+    p = subprocess.run(
+        [sys.executable, str(script), str(out), "--every", "1e-5"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    rows = [line for line in p.stdout.splitlines() if line.startswith("| 0")]
+    assert len(rows) == 3 and all("| - | - | - | - |" in r for r in rows)
+    assert "one flagellum: mean flux" in p.stdout
