@@ -114,24 +114,11 @@ def test_the_bundling_table_gives_fig14s_tip_distances_to_the_central_flagellum(
     """`experiments/bundling.py --to -1` on Fig. 12's layout (three flagella around a
     central one, leaning away from it), at t = 0: every outer tip is the layout's
     ``tip_distance`` (2.45 um, the paper's start) from the central tip."""
-    import subprocess
-    import sys
-    from pathlib import Path
-
-    import flagsim
-
     cfg = {"scene": {"layout": "central"}, "t_end": 0.0, "discretization": {"ds": 0.1}}
     ds = flagsim.simulate({**cfg, "solver": {"integrator": "euler", "dt": 1e-6}})
     out = tmp_path / "central.h5"
     ds.to_netcdf(out, engine="h5netcdf")
-    script = Path(__file__).parents[1] / "experiments" / "bundling.py"
-    p = subprocess.run(
-        [sys.executable, str(script), str(out), "--to", "-1"],
-        capture_output=True,
-        text=True,
-        check=True,
-    )
-    header, _, first = p.stdout.splitlines()[:3]
+    header, _, first = _bundling(out, "--to", "-1").splitlines()[:3]
     assert header.endswith("tips to flagellum -1 (um) |")
     to_centre = np.array(first.strip(" |").split("|")[-1].split(), float)
     assert to_centre.shape == (3,)
@@ -171,23 +158,18 @@ def test_the_bundling_footer_reads_first_meeting_and_completion_off_the_tips():
 def test_the_bundling_table_of_one_flagellum_has_no_pairs_and_no_traceback(tmp_path):
     """`experiments/bundling.py` on a one-flagellum result (Fig. 9's n = 1 job): dashes
     where pairs would be, its mean flux in the footer."""
-    import subprocess
-    import sys
-    from pathlib import Path
-
-    import flagsim
-
     cfg = {"t_end": 2e-5, "output": {"every": 1e-5}, "discretization": {"ds": 0.1}}
     ds = flagsim.simulate({**cfg, "solver": {"integrator": "euler", "dt": 1e-6}})
     out = tmp_path / "one.h5"
     ds.to_netcdf(out, engine="h5netcdf")
-    script = Path(__file__).parents[1] / "experiments" / "bundling.py"
-    p = subprocess.run(
-        [sys.executable, str(script), str(out), "--every", "1e-5"],
-        capture_output=True,
-        text=True,
-        check=True,
-    )
-    rows = [line for line in p.stdout.splitlines() if line.startswith("| 0")]
+    printed = _bundling(out, "--every", "1e-5")
+    rows = [line for line in printed.splitlines() if line.startswith("| 0")]
     assert len(rows) == 3 and all("| - | - | - | - |" in r for r in rows)
-    assert "one flagellum: mean flux" in p.stdout
+    assert "one flagellum: mean flux" in printed
+
+
+def _bundling(result, *args) -> str:
+    """What `experiments/bundling.py RESULT ARGS` prints."""
+    script = Path(__file__).parents[1] / "experiments" / "bundling.py"
+    cmd = [sys.executable, str(script), str(result), *args]
+    return subprocess.run(cmd, capture_output=True, text=True, check=True).stdout

@@ -219,14 +219,7 @@ def _substitute(lu, base, n, x, m, k):  # pragma: no cover - compiled
                 xj = x[c * m + j]
                 for i in range(j + 1, j1):
                     x[c * m + i] -= lu[base + j * n + i] * xj
-        for i0 in range(j1, n, _CHUNK):  # the rows below it
-            i1 = min(i0 + _CHUNK, n)
-            for j in range(j0, j1):
-                seg = lu[base + j * n + i0 : base + j * n + i1]
-                for c in range(k):
-                    xj, rest = x[c * m + j], x[c * m + i0 : c * m + i1]
-                    for i in range(seg.size):
-                        rest[i] -= seg[i] * xj
+        _tile_update(lu, base, n, x, m, k, j0, j1, j1, n)  # the rows below it
     for j1 in range(n, 0, -_TILE):  # U z = y
         j0 = max(j1 - _TILE, 0)
         for j in range(j1 - 1, j0 - 1, -1):
@@ -236,14 +229,21 @@ def _substitute(lu, base, n, x, m, k):  # pragma: no cover - compiled
                 xj = x[c * m + j]
                 for i in range(j0, j):
                     x[c * m + i] -= lu[base + j * n + i] * xj
-        for i0 in range(0, j0, _CHUNK):  # the rows above it
-            i1 = min(i0 + _CHUNK, j0)
-            for j in range(j0, j1):
-                seg = lu[base + j * n + i0 : base + j * n + i1]
-                for c in range(k):
-                    xj, head = x[c * m + j], x[c * m + i0 : c * m + i1]
-                    for i in range(seg.size):
-                        head[i] -= seg[i] * xj
+        _tile_update(lu, base, n, x, m, k, j0, j1, 0, j0)  # the rows above it
+
+
+@nb.njit(**_JIT)
+def _tile_update(lu, base, n, x, m, k, j0, j1, lo, hi):  # pragma: no cover - compiled
+    """x[c * m + i] -= lu[i, j] x[c * m + j] for the tile's columns j0 <= j < j1 and rows
+    lo <= i < hi, chunk by chunk (the factors column-major at lu[base:])."""
+    for i0 in range(lo, hi, _CHUNK):
+        i1 = min(i0 + _CHUNK, hi)
+        for j in range(j0, j1):
+            seg = lu[base + j * n + i0 : base + j * n + i1]
+            for c in range(k):
+                xj, rows = x[c * m + j], x[c * m + i0 : c * m + i1]
+                for i in range(seg.size):
+                    rows[i] -= seg[i] * xj
 
 
 @nb.njit(parallel=True, **_JIT)
