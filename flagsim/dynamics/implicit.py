@@ -31,8 +31,9 @@ stays exactly at rest.
 Step control.  A substep whose factorization is singular, whose solution is not finite,
 or which moves a point by more than ``max_move`` x eps or turns a triad by more than
 ``max_turn`` rad (far past any physical motion in one step, and past the at most D_m < eps
-by which a contact pushes two points apart; the signature of a diverging step) is
-rejected: the state is kept and the substep retried (below).  Before that, a step map
+by which a contact pushes two points apart; the signature of a diverging step), or whose
+strains jump while the step map is seen going unstable (:meth:`LinearlyImplicit._strained`)
+is rejected: the state is kept and the substep retried (below).  Before that, a step map
 gone unstable shows as a sawtooth in time: the point velocities zigzag from substep to
 substep, the zigzag growing geometrically (:meth:`LinearlyImplicit._watch`); once it has
 grown ``wobble_steps`` in a row the clusters grow (twice the blocks each, up to ``merge``)
