@@ -217,3 +217,52 @@ def test_a_substep_that_overshoots_a_contact_is_rejected_not_left_to_the_guard()
             assert stepper.rejected > rejected
     assert largest[np.inf] > 0.2  # the overshoot, as in the sweep
     assert min(largest.values()) < 0.025
+
+
+def test_a_substep_that_pushes_new_points_deep_into_contact_is_rejected():
+    """Fig. 12's bundle at the paper's physics, from its state at 1.335 s: there one 5 us
+    substep brought a new stretch of two flagella together, 121 new point pairs within D_m
+    and down to 20 % inside it, which stopped the run on the guard (shear + stretch half the
+    elastic energy).  With the overlap check off that happens again; with it (the default)
+    that substep is rejected and retried shorter, and no pair of points of two flagella
+    comes closer than 0.9 D_m."""
+    from hydra import compose, initialize_config_dir
+
+    from flagsim.cli.main import CONF
+    from flagsim.config.build import build_scene_from, to_config
+    from flagsim.config.schema import register
+    from flagsim.dynamics.implicit import LinearlyImplicit
+    from flagsim.dynamics.rhs import Model, State
+    from flagsim.kernels.contact import close_pairs
+
+    data = np.load(Path(__file__).parent / "data" / "fig12_new_contact_overshoot.npz")
+    register()
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        cfg = to_config(
+            OmegaConf.to_container(compose("config", data["overrides"].tolist()), resolve=True)
+        )
+    model = Model(build_scene_from(cfg), cfg.solver.precision)
+    sc, dt = model.scene, cfg.solver.dt
+    memory = {k.removeprefix("stepper_"): data[k] for k in data.files if k.startswith("stepper_")}
+    closest = {}
+    for overlap in (1.0, LinearlyImplicit().max_overlap):  # 1: no depth is too deep
+        stepper = LinearlyImplicit(
+            block=cfg.solver.block, merge=cfg.solver.merge, max_overlap=overlap
+        )
+        stepper.recall(memory)
+        state, t, rejected = (
+            State(data["X"], data["D"], np.zeros((0, 3))),
+            float(data["t"]),
+            stepper.rejected,
+        )
+        closest[overlap] = sc.contact.distance
+        for _ in range(102):
+            state = stepper(model, state, t, dt)
+            t += dt
+            pairs = close_pairs(state.X, sc.owner, sc.contact.distance)
+            d = np.linalg.norm(state.X[pairs[:, 0]] - state.X[pairs[:, 1]], axis=1)
+            closest[overlap] = min(closest[overlap], d.min(initial=np.inf))
+        if overlap < 1:
+            assert stepper.rejected > rejected
+    assert closest[1.0] < 0.85 * sc.contact.distance  # the overshoot, as in the run
+    assert closest[LinearlyImplicit().max_overlap] >= 0.9 * sc.contact.distance

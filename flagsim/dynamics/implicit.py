@@ -32,8 +32,9 @@ Step control.  A substep whose factorization is singular, whose solution is not 
 or which moves a point by more than ``max_move`` x eps or turns a triad by more than
 ``max_turn`` rad (far past any physical motion in one step, and past the at most D_m < eps
 by which a contact pushes two points apart; the signature of a diverging step), or whose
-strains jump while the step map is seen going unstable (:meth:`LinearlyImplicit._strained`)
-is rejected: the state is kept and the substep retried (below).  Before that, a step map
+strains jump while the step map is seen going unstable (:meth:`LinearlyImplicit._strained`),
+or which pushes two flagella deep into contact (:meth:`LinearlyImplicit._overlapping`) is
+rejected: the state is kept and the substep retried (below).  Before that, a step map
 gone unstable shows as a sawtooth in time: the point velocities zigzag from substep to
 substep, the zigzag growing geometrically (:meth:`LinearlyImplicit._watch`); once it has
 grown ``wobble_steps`` in a row the clusters grow (twice the blocks each, up to ``merge``)
@@ -242,6 +243,7 @@ class LinearlyImplicit:
         max_move: float = 2.0,
         max_turn: float = 1.0,
         max_strain_jump: float = 0.01,
+        max_overlap: float = 0.1,
         max_halvings: int = 10,
         max_stale_turn: float = 0.5,
         wobble: float = 1e-2,
@@ -258,6 +260,7 @@ class LinearlyImplicit:
         self.max_move = max_move
         self.max_turn = max_turn
         self.max_strain_jump = max_strain_jump
+        self.max_overlap = max_overlap
         self.max_halvings = max_halvings
         self.max_stale_turn = max_stale_turn
         self.wobble = wobble
@@ -464,6 +467,26 @@ class LinearlyImplicit:
         before = np.abs(model.sigma).max(initial=0.0)  # of the state the substep left
         return not np.abs(sigma).max(initial=0.0) <= before + self.max_strain_jump
 
+    def _overlapping(self, model: Model, state: State, new: State) -> bool:
+        """Whether the substep to ``new`` pushed points of two flagella deeper into contact
+        than ``max_overlap`` x D_m where they were not that deep before.  Contacts under
+        load sit within 0.5 % of D_m (Figs. 8 and 12's bundles: 0.0795-0.08 um for D_m =
+        0.08 um); a substep that brings a new stretch of two flagella together is explicit
+        in their repulsion, and in Fig. 12's bundle one such 5 us substep (1.3355 s) put
+        121 new pairs within D_m, down to 20 % inside it, the strain there to 0.6 and
+        shear + stretch to half the elastic energy, which stopped the run on the guard
+        (the frame at 0.67 s, the same).  Such a substep is rejected and retried shorter
+        (``max_overlap`` = 1: never)."""
+        sc = model.scene
+        if sc.n_flagella < 2:
+            return False
+        depth = (1.0 - self.max_overlap) * sc.contact.distance
+        deep = close_pairs(new.X, sc.owner, depth)
+        if not deep.shape[0]:
+            return False
+        before = np.linalg.norm(state.X[deep[:, 0]] - state.X[deep[:, 1]], axis=1)
+        return bool((before > depth).any())
+
     def memory(self) -> dict[str, np.ndarray]:
         """What a checkpoint keeps so that a resumed run repeats this one (the factorization
         is not kept: checkpoints fall on refreshes)."""
@@ -560,7 +583,10 @@ class LinearlyImplicit:
             dq, U = self._solve(model, state, t, h, scheduled)
             scheduled = False
             new = None if dq is None else _moved(model, state, dq, h, U, t + h)
-            if new is not None and self._growing >= 2 and self._strained(model, new):
+            if new is not None and (
+                (self._growing >= 2 and self._strained(model, new))
+                or self._overlapping(model, state, new)
+            ):
                 new = None
             if new is None:
                 self.rejected += 1
