@@ -9,7 +9,7 @@
 cd "$(dirname "$0")/.."
 declare -A RUNS=(
   [fig8_v5]="experiment=fig8"                      # Figs. 8-9, four flagella, to 1 s
-  [fig12_v5]="experiment=fig12"                    # Figs. 12 and 14, to 1.2 s
+  [fig12_v5]="experiment=fig12 t_end=1.6"          # Figs. 12 and 14; past 1.2 s for the return
   [fig13_v5]="experiment=fig13"                    # Figs. 13 and 14, to 1.2 s
   [fig8_n2]="experiment=fig8 scene.n=2"            # Fig. 9, two flagella
   [fig8_n3]="experiment=fig8 scene.n=3"            # Fig. 9, three flagella
