@@ -473,7 +473,7 @@ class LinearlyImplicit:
         load sit within 0.5 % of D_m (Figs. 8 and 12's bundles: 0.0795-0.08 um for D_m =
         0.08 um); a substep that brings a new stretch of two flagella together is explicit
         in their repulsion, and in Fig. 12's bundle one such 5 us substep (1.3355 s) put
-        121 new pairs within D_m, down to 20 % inside it, the strain there to 0.6 and
+        121 new pairs within D_m, down to 80 % inside it, the strain there to 0.6 and
         shear + stretch to half the elastic energy, which stopped the run on the guard
         (the frame at 0.67 s, the same).  Such a substep is rejected and retried shorter
         (``max_overlap`` = 1: never)."""
