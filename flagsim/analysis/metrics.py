@@ -13,10 +13,9 @@ import itertools
 import numpy as np
 import xarray as xr
 
-from flagsim.simulation.stops import pair_distances
+from flagsim.simulation.stops import BUNDLE_UM, pair_distances
 
 MEET_UM = 0.2
-BUNDLE_UM = 0.5
 
 
 def tip_distances(ds: xr.Dataset) -> np.ndarray:

@@ -13,6 +13,8 @@ from typing import Any
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING
 
+from flagsim.simulation.stops import BUNDLE_UM
+
 
 @dataclass
 class FilamentConfig:
@@ -198,9 +200,8 @@ class StopConfig:
     # steady state of Figs. 10-11, and the dearest part of a run: their sweeps stop there.
     # Checked at output frames; a run without two flagella never stops on it
     bundled_for: float | None = None
-    # um: a bundle is complete when every pair of tips is this close (the default of
-    # flagsim.analysis.metrics, docs/analysis.md)
-    bundle_distance: float = 0.5
+    # um: a bundle is complete when every pair of tips is this close (docs/analysis.md)
+    bundle_distance: float = BUNDLE_UM
 
 
 @dataclass

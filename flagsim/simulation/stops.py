@@ -6,6 +6,10 @@ import itertools
 
 import numpy as np
 
+# um: a bundle is complete when every pair of free ends is this close (about a helix
+# diameter plus D_m; docs/analysis.md)
+BUNDLE_UM = 0.5
+
 
 def pair_distances(tips: np.ndarray) -> np.ndarray:
     """(frames, pair) distances between the tips (frames, flagella, 3) of every pair of
