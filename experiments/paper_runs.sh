@@ -16,8 +16,11 @@ declare -A RUNS=(
   # Figs. 8-9 with the motor's tether reaction kept out of the fluid (docs/results.md: the
   # bundle's flux is what is left of the point motor's and the filaments' opposite parts)
   [fig8_anchored]="experiment=fig8 motor.tether_reaction_on_fluid=false"
+  # ... and with it on a cell body of radius 1 um behind the motors (the four on its surface)
+  [fig8_body]="experiment=fig8 motor.body_radius=1.0"
+  [fig8_n1_body]="experiment=fig8 scene.n=1 motor.body_radius=1.0"
 )
-ORDER=(fig8_v5 fig12_v5 fig8_anchored fig13_v5 fig8_n2 fig8_n3)
+ORDER=(fig8_v5 fig12_v5 fig8_anchored fig13_v5 fig8_n1_body fig8_body fig8_n2 fig8_n3)
 for name in "${@:-${ORDER[@]}}"; do
   start=$(date +%s)
   # the flux through several disks besides the default's (docs/results.md, Figs. 8-9)

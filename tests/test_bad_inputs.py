@@ -37,6 +37,12 @@ BAD = [
     ("an unknown backend", ["solver.backend=gpu"], r"solver\.backend: 'gpu'"),
     ("a flux disk of negative radius", ["output.flux.radii=[1.0,-2.0]"], r"flux\.radii must"),
     ("a bundle that must hold for -1 s", ["stop.bundled_for=-1"], r"stop\.bundled_for must"),
+    ("a cell body of negative radius", ["motor.body_radius=-0.5"], r"body_radius must be"),
+    (
+        "a cell body for an anchored motor",
+        ["motor.body_radius=0.5", "motor.tether_reaction_on_fluid=false"],
+        r"tether_reaction_on_fluid=false keeps it out",
+    ),
     ("flagella overlapping at the start", ["scene=ring", "scene.radius=0.01"], r"overlap"),
     ("two flagella 0.05 um apart", ["scene=parallel", "scene.separation=0.05"], r"overlap"),
     (

@@ -136,8 +136,9 @@ def test_the_implicit_step_converges_at_first_order(short_rod):
     assert errors[1] / errors[2] == pytest.approx(2.0, rel=0.3)
 
 
-def test_bounded_and_accurate_at_thirty_times_the_step_where_euler_blows_up():
-    model = _model()
+@pytest.mark.parametrize("motor", [{}, {"body_radius": 0.5}], ids=["point motor", "cell body"])
+def test_bounded_and_accurate_at_thirty_times_the_step_where_euler_blows_up(motor):
+    model = _model({**SHORT, "motor": motor})
     dt = 30 * euler_limit(model.scene)[0]
     t_end = 200 * dt
     with np.errstate(all="ignore"):
@@ -255,6 +256,23 @@ def test_flux_disks_at_a_runs_checkpoint_include_the_runs_own_disk(coarse_run):
     assert last > 0 and rows[0]["radius_1_um"] != rows[1]["radius_1_um"]
 
 
+def test_lateral_flow_beside_a_run_is_force_free_far_away(coarse_run):
+    """`flagsim-bench lateral-flow`: the motor torque recomputed from the checkpoint is the
+    run's last frame's, and far from the point motor's flagellum (200 um) its reaction's
+    flow and the rest's cancel (no net force or torque: what is left falls off faster)."""
+    import xarray as xr
+
+    from flagsim.cli.bench import bench_lateral_flow
+
+    summary, rows = bench_lateral_flow(coarse_run, None, 200.0, [1.0])
+    with xr.open_dataset(Path(coarse_run) / "result.h5", engine="h5netcdf") as ds:
+        torque = float(ds.motor_torque.values[-1, 0]) * 1e6  # g um^2 s^-2 -> pN nm
+    assert summary["motor_torque_pN_nm"] == pytest.approx(torque, rel=1e-9)
+    reaction, rest = (np.array([r[k] for k in r if k.endswith("_um_s")]) for r in rows)
+    assert np.linalg.norm(reaction) > 0
+    assert np.linalg.norm(reaction + rest) < 0.02 * np.linalg.norm(reaction)
+
+
 def test_the_step_map_tells_a_stable_block_from_an_unstable_one(coarse_run):
     """`flagsim-bench step-map` at a run's checkpoint: at 30 x Euler's limit blocks of 2
     nodes (predicted gain 2.6) amplify a perturbation, blocks of 16 do not,
@@ -361,7 +379,8 @@ def _cluster_matrix(model, state, h, block, merge, precision="float64"):
     none = np.zeros(sc.n_nodes + 1, dtype=np.int64)
     coupling = cluster_blocks(
         state.X, members, cstart, sc.owner, model.load_jacobian(state), none, none[:0],
-        np.zeros((0, 6, 6)), stepper._slip, stepper._held, h, sc.eps, sc.fluid.viscosity,
+        np.zeros((0, 6, 6)), stepper._slip, stepper._held, h, model.source_table(state.X),
+        sc.fluid.viscosity,
         offset, blocks,
     )  # fmt: skip
     return blocks, offset, coupling, members, cstart, stepper
@@ -416,6 +435,38 @@ def test_the_cluster_blocks_are_the_implicit_matrix():
     expected[held] = np.eye(6 * n)[held]
     got = _as_sparse(blocks, offset, coupling, members, cstart).toarray()
     np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12 * np.abs(expected).max())
+
+
+def test_a_cell_bodys_columns_in_the_implicit_matrix_are_its_flow():
+    """With the motor's reaction on a cell body (motor.body_radius), I - A = h M_c J must
+    carry the motor node's load change to the body, moved with its moment: checked on a
+    random motion against the regularized sums of every node's load (blob eps) and of the
+    body's (blob = its radius, centred that far behind the motor), all in one cluster."""
+    radius = 0.5
+    model = _model({**SHORT, "motor": {"body_radius": radius}})
+    sc, state, h = model.scene, model.initial_state(), 2e-5
+    state.X[1:] += 1e-3 * np.random.default_rng(2).normal(size=(sc.n_nodes - 1, 3))
+    n, mu = sc.n_nodes, sc.fluid.viscosity
+    blocks, offset, coupling, members, cstart, stepper = _cluster_matrix(model, state, h, n, 1)
+    A = _as_sparse(blocks, offset, coupling, members, cstart).toarray()
+    dq = np.random.default_rng(3).normal(size=6 * n)
+    Jb, dL = model.load_jacobian(state), np.zeros((n, 6))
+    for k in range(n):
+        for c in range(3):
+            if 0 <= k + c - 1 < n:
+                dL[k] += Jb[k, c] @ dq[6 * (k + c - 1) : 6 * (k + c)]
+    (motor,) = model.bodied_nodes
+    centre = np.array(sc.flagella[0].motor.position) - radius * np.array([0.0, 0.0, 1.0])
+    g, m = dL[:, :3].copy(), dL[:, 3:].copy()
+    g_body, m_body = g[motor].copy(), m[motor] + np.cross(state.X[motor] - centre, g[motor])
+    g[motor] = m[motor] = 0.0
+    u, w = rs_velocities(state.X, state.X, g, m, sc.eps, mu)
+    ub, wb = rs_velocities(state.X, centre[None], g_body[None], m_body[None], radius, mu)
+    expected = h * np.hstack([u + ub + g * stepper._slip[:, None], w + wb]).ravel()
+    free = ~np.repeat(stepper._held, 6)
+    got = ((np.eye(6 * n) - A) @ dq)[free]
+    assert np.abs(wb).max() > 1e-3 * np.abs(w).max()  # the body's part is in the test
+    np.testing.assert_allclose(got, expected[free], rtol=0, atol=1e-9 * np.abs(expected).max())
 
 
 def test_the_cluster_factorization_solves_the_implicit_matrix_exactly():

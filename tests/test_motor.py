@@ -150,3 +150,31 @@ def test_flux_parts_split_the_loads_and_the_point_motor_is_force_free(on_fluid):
         assert motor > 0 and net < 1e-9 * motor
     else:
         assert motor == 0 and net > 1e-3 * filament
+
+
+def test_a_cell_body_carries_the_point_motors_reaction_and_keeps_both_free():
+    """motor.body_radius moves the motor node's load (the tether's reaction) to a cell body
+    behind the motor with its moment: the other nodes' loads are the point motor's, the
+    body's force is the motor node's, and flagellum with body put no net force or torque
+    into the fluid (about any point), unlike the anchored motor."""
+    from flagsim.config.build import build_scene_from, to_config
+
+    cfg = {**COARSE, "flagellum": {"filament": {"length": 2.94}}}
+    point = Model(build_scene_from(to_config(cfg)))
+    body = Model(build_scene_from(to_config({**cfg, "motor": {"body_radius": 0.5}})))
+    state, dt = point.initial_state(), 1e-6
+    for i in range(1000):  # 1 ms: the hook is twisted, the motor node loaded
+        state = euler(point, state, i * dt, dt)
+    point.loads(state.X, state.D, 1e-3)
+    body.loads(state.X, state.D, 1e-3)
+    (k,) = body.bodied_nodes
+    rest = np.arange(state.X.shape[0]) != k
+    np.testing.assert_array_equal(body.g[rest], point.g[rest])
+    assert np.all(body.g[k] == 0) and np.all(body.m[k] == 0)
+    np.testing.assert_allclose(body.body_g[0], point.g[k], rtol=1e-12)
+    np.testing.assert_allclose(body.body_center, [0.0, 0.0, -0.5])
+    force = sum(g.sum(0) for _, g, _, _ in body.sources(state.X))
+    torque = sum((np.cross(x, g) + m).sum(0) for x, g, m, _ in body.sources(state.X))
+    scale = np.abs(point.g[k]).max()
+    assert scale > 0
+    assert np.abs(force).max() < 1e-9 * scale and np.abs(torque).max() < 1e-9 * scale

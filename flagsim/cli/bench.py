@@ -437,15 +437,13 @@ def bench_flux_disks(
     from flagsim.hydro import Disk, disk_flux
 
     model, X, t, centre, normal = _loaded_state(run, state_path)
-    sc = model.scene
+    sources, mu = model.sources(X), model.scene.fluid.viscosity
     rows = []
     for h in heights:
         row = {"t_s": t, "height_um": h}
         for r in radii:
             disk = Disk(tuple(centre + h * normal), tuple(normal), r)
-            row[f"radius_{r:g}_um"] = disk_flux(
-                disk, X, model.g, model.m, sc.eps, sc.fluid.viscosity
-            )
+            row[f"radius_{r:g}_um"] = sum(disk_flux(disk, *src, mu) for src in sources)
         rows.append(row)
     return rows
 
@@ -454,20 +452,73 @@ def bench_flux_parts(run: str, state_path: str | None, radii: list[float]) -> li
     """The flux through the run's disk and concentric ones of ``radii`` split by the part of
     each flagellum whose loads drive it (:meth:`~flagsim.dynamics.rhs.Model.load_parts`),
     with each part's net force along the disk's normal (pN; 1 g um s^-2 = 1000 pN): what a
-    point motor's tether reaction adds (docs/results.md)."""
+    point motor's tether reaction adds (docs/results.md); with a cell body, its part
+    ("body") is the motors' reaction, which the motor nodes then no longer carry."""
     from flagsim.hydro import Disk, disk_flux
 
     model, X, t, centre, normal = _loaded_state(run, state_path)
     sc = model.scene
-    parts = model.load_parts() | {"all": (model.g, model.m)}
+    sources = model.sources(X)
+    parts = {name: [(X, g, m, sc.eps)] for name, (g, m) in model.load_parts().items()}
+    parts |= {"body": sources[1:]} if len(sources) > 1 else {}
     rows = []
-    for name, (g, m) in parts.items():
-        row = {"t_s": t, "part": name, "force_along_normal_pN": float((g.sum(0) @ normal) * 1e3)}
+    for name, srcs in (parts | {"all": sources}).items():
+        force = sum(g.sum(0) for _, g, _, _ in srcs) @ normal
+        row = {"t_s": t, "part": name, "force_along_normal_pN": float(force * 1e3)}
         for r in radii:
             disk = Disk(tuple(centre), tuple(normal), r)
-            row[f"radius_{r:g}_um"] = disk_flux(disk, X, g, m, sc.eps, sc.fluid.viscosity)
+            row[f"radius_{r:g}_um"] = sum(disk_flux(disk, *s, sc.fluid.viscosity) for s in srcs)
         rows.append(row)
     return rows
+
+
+def bench_lateral_flow(
+    run: str, state_path: str | None, radius: float, heights: list[float]
+) -> tuple[dict, list[dict]]:
+    """The flow a run's first flagellum drives beside it: at 8 points on a circle of
+    ``radius`` (um) about its motor axis at each of ``heights`` (um up the axis from the
+    motor), the radial, azimuthal (positive with a CCW motor's turn) and axial velocity
+    (um/s, means over the 8), split into what the tether's reaction drives (the motor node's
+    load, or the cell body's; nothing with the anchored motor) and the rest of the loads.
+    With it, the rod's axial force on the fluid (pN, the reaction left out) and the motor
+    torque (pN nm): issue 10's measure of how a motor model acts on a neighbour's hook."""
+    from flagsim.hydro import rs_velocity
+
+    model, X, t, _, _ = _loaded_state(run, state_path)
+    sc, motor = model.scene, model.scene.flagella[0].motor
+    axis = np.asarray(motor.axis, float) / np.linalg.norm(motor.axis)
+    e1 = np.cross(axis, [1.0, 0.0, 0.0] if abs(axis[0]) < 0.9 else [0.0, 1.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(axis, e1)
+    phi = np.linspace(0.0, 2.0 * np.pi, 8, endpoint=False)
+    radial = np.cos(phi)[:, None] * e1 + np.sin(phi)[:, None] * e2
+    around = np.cross(axis, radial)
+    parts = model.load_parts()
+    rest = [sum(parts[k][i] for k in ("hook", "filament", "contact")) for i in (0, 1)]
+    split = {
+        "reaction": [(X, *parts["motor"], sc.eps), *model.sources(X)[1:]],
+        "rest": [(X, *rest, sc.eps)],
+    }
+    rows = []
+    for h in heights:
+        points = np.asarray(motor.position) + h * axis + radius * radial
+        for name, sources in split.items():
+            u = sum(rs_velocity(points, *src, sc.fluid.viscosity) for src in sources)
+            rows.append(
+                {
+                    "height_um": h,
+                    "part": name,
+                    "radial_um_s": float(np.mean((u * radial).sum(1))),
+                    "azimuthal_um_s": float(np.mean((u * around).sum(1))),
+                    "axial_um_s": float(np.mean(u @ axis)),
+                }
+            )
+    summary = {
+        "t_s": t,
+        "rod_axial_force_pN": float(rest[0][: sc.offsets[1]].sum(0) @ axis * 1e3),
+        "motor_torque_pN_nm": float(sc.a[0, 2] * (model.omega0[0, 2] - model.omega[0, 2]) * 1e6),
+    }
+    return summary, rows
 
 
 def bench_step_map(run: str, state_path: str | None, dt: float, blocks: list[int]) -> list[dict]:
@@ -895,6 +946,13 @@ def main(argv: list[str] | None = None) -> None:
         action="store_true",
         help="the run's disk only, the flux split by motor / hook / filament / contact loads",
     )
+    lf = sub.add_parser(
+        "lateral-flow", help="the flow beside a run's first flagellum, reaction and the rest"
+    )
+    lf.add_argument("run", help="a job directory (its .hydra/config.yaml gives the scene)")
+    lf.add_argument("--state", help="an .npz with X, D, t (default: the run's checkpoint)")
+    lf.add_argument("--radius", type=float, default=1.2, help="um from the motor axis")
+    lf.add_argument("--heights", type=float, nargs="+", default=[0.06, 0.5, 1.0, 2.0, 4.0, 8.0])
     sub.add_parser("integrators", help="error against cost of Euler and Heun")
     sub.add_parser("peak", help="scalar FMA throughput (to infer the clock and FLOP peak)")
     args = p.parse_args(argv)
@@ -934,6 +992,10 @@ def main(argv: list[str] | None = None) -> None:
         print(_table(bench_flux_parts(args.run, args.state, args.radii)))
     elif args.what == "flux-disks":
         print(_table(bench_flux_disks(args.run, args.state, args.radii, args.heights)))
+    elif args.what == "lateral-flow":
+        summary, rows = bench_lateral_flow(args.run, args.state, args.radius, args.heights)
+        print("# " + ", ".join(f"{k} {v:.4g}" for k, v in summary.items()))
+        print(_table(rows))
     elif args.what == "split":
         print(_table(bench_split(args.ds)))
     elif args.what == "integrators":

@@ -141,6 +141,13 @@ def check(c: Config) -> None:
             f"flagellum.hook.length ({hook.length} um) must be shorter than "
             f"flagellum.filament.length ({fil.length} um)"
         )
+    if not (math.isfinite(c.motor.body_radius) and c.motor.body_radius >= 0):
+        errors.append(f"motor.body_radius must be >= 0 um, got {c.motor.body_radius!r}")
+    elif c.motor.body_radius > 0 and not c.motor.tether_reaction_on_fluid:
+        errors.append(
+            "motor.body_radius puts the tether's reaction into the fluid at a cell body, but "
+            "motor.tether_reaction_on_fluid=false keeps it out: set one of them"
+        )
     if not math.isfinite(c.motor.rate):
         errors.append(f"motor.rate must be finite, got {c.motor.rate!r}")
     times = [st.time for st in c.motor.schedule]
@@ -345,6 +352,7 @@ def flagella_from(c: Config) -> list[Flagellum]:
             axis=tuple(float(x) for x in axis),
             rate=rate,
             tether_reaction_on_fluid=c.motor.tether_reaction_on_fluid,
+            body_radius=c.motor.body_radius,
             schedule=_motor_schedule(c, rate, form, mine),
         )
         flagella.append(

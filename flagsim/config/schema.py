@@ -70,6 +70,10 @@ class MotorConfig:
     # True: the motor node's load goes into the fluid (flagellum force- and torque-free);
     # False: the tether absorbs it (the fluid feels the motor's net thrust and torque).
     tether_reaction_on_fluid: bool = True
+    # um; > 0: the reactions go into the fluid at one cell body of this radius behind the
+    # motors (one regularized Stokeslet and rotlet of blob body_radius) instead of at each
+    # motor node's own blob; 0: the point motor (docs/modelling.md, "Motor node").
+    body_radius: float = 0.0
     # With a polymorph schedule the motor reverses with it (Fig. 5): from each transition on
     # it turns at rate x H(form) / H(rest form), i.e. CW while the filament turns
     # right-handed.  An explicit schedule (piecewise-constant steps) replaces that.

@@ -308,7 +308,7 @@ class LinearlyImplicit:
             self._slip,
             self._held,
             h,
-            sc.eps,
+            model.source_table(state.X),
             sc.fluid.viscosity,
             offset,
             blocks,
@@ -382,7 +382,7 @@ class LinearlyImplicit:
         U = np.zeros((6 * sc.n_nodes, ks.size))
         contact_columns(
             state.X, members, cstart, cluster, self._held, self._slip, nodes, dirs, h * ks,
-            sc.eps, sc.fluid.viscosity, U,
+            model.source_table(state.X), sc.fluid.viscosity, U,
         )  # fmt: skip
         self._pending = (V, U)  # solved with the substep's right-hand side (_solve)
 

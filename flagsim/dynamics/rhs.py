@@ -4,7 +4,9 @@ Eqs. (14), (16)-(18): every node applies its elastic and repulsive load (g, m) t
 as a regularized Stokeslet and rotlet; the centreline moves with the fluid plus the slip
 -(1/alpha)(f + f^r) = g / (alpha ds); the triads turn with the fluid's angular velocity
 w = 1/2 curl u.  Motor nodes are held at the tether and turned with the motor; passive
-tracers move with u.
+tracers move with u.  A motor node's load is the tether's reaction: into the fluid at the
+node (the point motor), at a cell body behind the motors (``Motor.body_radius``), or
+nowhere (the anchored motor, ``Motor.tether_reaction_on_fluid`` false).
 
 A scene pays only for what it models: no contact search with one flagellum (or while no
 two flagella's bounding boxes are within reach), no polymorph work without a schedule or
@@ -13,6 +15,7 @@ between kinks, no tracer work without tracers.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -24,7 +27,7 @@ from flagsim.kernels.contact import (
     close_pairs,
 )
 from flagsim.kernels.rod import energies, hold_motors, load_jacobian, loads
-from flagsim.kernels.stokes import rs_sums
+from flagsim.kernels.stokes import rs_sums, rs_u_soa, rs_uw_soa
 from flagsim.model.polymorph import PolymorphSchedule
 from flagsim.model.scene import Scene
 
@@ -36,6 +39,23 @@ class State:
     X: np.ndarray
     D: np.ndarray
     P: np.ndarray
+
+
+def _cell_body(motors: list) -> tuple[float, np.ndarray]:
+    """Radius (um) and centre (3,) of the cell body the ``motors`` share, (0, origin) without
+    one: a ball behind the motors along their mean axis with the motors on its surface, as
+    on a cell pole (one motor: centred a radius behind it; motors farther than a radius from
+    their centroid: centred on the centroid)."""
+    if not motors:
+        return 0.0, np.zeros(3)
+    axis = np.mean([np.asarray(m.axis) / np.linalg.norm(m.axis) for m in motors], axis=0)
+    if np.linalg.norm(axis) < 1e-6:
+        raise ValueError("motor.body_radius: the motors' axes cancel; no side of them is behind")
+    radius = float(motors[0].body_radius)
+    at = np.array([m.position for m in motors], dtype=float)
+    spread = float(np.mean(np.linalg.norm(at - at.mean(axis=0), axis=1)))
+    behind = math.sqrt(max(radius**2 - spread**2, 0.0))
+    return radius, at.mean(axis=0) - behind * axis / np.linalg.norm(axis)
 
 
 class _Polymorph:
@@ -152,6 +172,11 @@ class Model:
         self._held = np.array([k for k, _, _ in self._motors], dtype=np.int64)
         self._held_at = np.array([mot.position for _, mot, _ in self._motors]).reshape(-1, 3)
         self._base = np.array([base for _, _, base in self._motors]).reshape(-1, 3, 3)
+        bodied = [(k, mot) for k, mot, _ in self._motors if mot.body_radius > 0]
+        self._bodied = np.array([k for k, _ in bodied], dtype=np.int64)
+        self.body_radius, self.body_center = _cell_body([mot for _, mot in bodied])
+        self.body_g = np.zeros((1, 3))  # the body's load on the fluid (last loads)
+        self.body_m = np.zeros((1, 3))
 
     def polymorph_state(self) -> np.ndarray:
         """Form index per segment (S,): 0 the rest form, i after the i-th transition."""
@@ -180,10 +205,49 @@ class Model:
             self.last_contact_t = t
         elif had_contact:
             self.g_contact[:] = 0.0
+        if self._bodied.size:
+            k = self._bodied
+            self.body_g[0] = self.g[k].sum(axis=0)
+            self.body_m[0] = (self.m[k] + np.cross(self.body_arms(X), self.g[k])).sum(axis=0)
+            self.g[k] = 0.0
+            self.m[k] = 0.0
         if self._silent.size:
             self.g[self._silent] = 0.0
             self.m[self._silent] = 0.0
         return self.g, self.m
+
+    def body_arms(self, X: np.ndarray) -> np.ndarray:
+        """From the cell body's centre to each of its motor nodes (B, 3), um: a reaction moved
+        from its node to the centre carries this arm's moment with it, so the flagella with
+        their body stay force- and torque-free, as with the point motor."""
+        return X[self._bodied] - self.body_center
+
+    @property
+    def bodied_nodes(self) -> np.ndarray:
+        """Motor nodes whose reaction the cell body carries (empty without a body)."""
+        return self._bodied
+
+    def source_table(self, X: np.ndarray) -> np.ndarray:
+        """Where each node's load enters the fluid, for the implicit stepper's mobility
+        (N, 7): position (um), blob (um), arm (um) of
+        :func:`flagsim.kernels.implicit.source_mobility`."""
+        table = np.zeros((X.shape[0], 7))
+        table[:, :3] = X
+        table[:, 3] = self.scene.eps
+        if self._bodied.size:
+            table[self._bodied, :3] = self.body_center
+            table[self._bodied, 3] = self.body_radius
+            table[self._bodied, 4:] = self.body_arms(X)
+        return table
+
+    def sources(self, X: np.ndarray) -> list[tuple[np.ndarray, np.ndarray, np.ndarray, float]]:
+        """Every regularized source of the last :meth:`loads`, as (positions (n, 3) um, forces,
+        torques, blob um): the nodes' (blob eps) and, with a cell body, the body's (blob
+        body_radius).  The flow anywhere is the sum of theirs."""
+        out = [(X, self.g, self.m, self.scene.eps)]
+        if self._bodied.size:
+            out.append((self.body_center[None], self.body_g, self.body_m, self.body_radius))
+        return out
 
     def load_parts(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         """The last :meth:`loads` (g, m) split by what applies them: "motor" (the motor
@@ -246,6 +310,20 @@ class Model:
         V = self._uw[:3].T + g * self._slip
         W = np.ascontiguousarray(self._uw[3:].T, np.float64)
         U = self._u_tracers.T.astype(np.float64) if state.P.shape[0] else state.P
+        if self._bodied.size:  # one more source, float64 (N pairs)
+            body = (self.body_center[:, None], self.body_g.T, self.body_m.T)
+            uw = np.empty((6, sc.n_nodes))
+            rs_uw_soa(
+                np.ascontiguousarray(state.X.T), *body, self.body_radius, sc.fluid.viscosity, uw
+            )
+            V = V + uw[:3].T
+            W += uw[3:].T
+            if state.P.shape[0]:
+                u = np.empty((3, state.P.shape[0]))
+                rs_u_soa(
+                    np.ascontiguousarray(state.P.T), *body, self.body_radius, sc.fluid.viscosity, u
+                )
+                U = U + u.T
         return V, W, U
 
     def constrain(self, state: State, t: float) -> None:

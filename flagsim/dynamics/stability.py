@@ -7,7 +7,8 @@ eps the blob, b the largest shear/stretch modulus and a the largest bend/twist m
 
     stretch/shear:  dt < 27 mu eps^2 / b
     bend/twist:     dt < 4.3 mu eps^4 / a
-    motor node whose reaction the tether absorbs (tether_reaction_on_fluid = false):
+    motor node whose reaction the tether absorbs (tether_reaction_on_fluid = false) or a
+    cell body carries (body_radius > 0):
                     dt < 4 pi mu eps ds / b   (node 1's pull is not balanced in the fluid)
 
 The coefficients fit the edges of a spinning-up 3 um flagellum over 2000 steps (within 10 %
@@ -38,10 +39,11 @@ def euler_limit(scene: Scene) -> tuple[float, str]:
         "stretch/shear": 27.0 * mu * eps**2 / b,
         "bend/twist": 4.3 * mu * eps**4 / a,
     }
-    absorbed = [
-        fl.motor is not None and not fl.motor.tether_reaction_on_fluid for fl in scene.flagella
+    unbalanced = [  # the reaction not at the motor node's own blob
+        fl.motor is not None and (not fl.motor.tether_reaction_on_fluid or fl.motor.body_radius > 0)
+        for fl in scene.flagella
     ]
-    if any(absorbed):
+    if any(unbalanced):
         limits["unbalanced motor node"] = 4.0 * math.pi * mu * eps * float(scene.ds.min()) / b
     mode = min(limits, key=limits.get)
     return SAFETY * limits[mode], mode

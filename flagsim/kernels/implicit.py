@@ -23,6 +23,24 @@ _JIT = dict(cache=True, boundscheck=False, error_model="numpy")
 
 
 @nb.njit(**_JIT)
+def source_mobility(x, k, src, mu, P):  # pragma: no cover - compiled
+    """P (6, 6) <- the mobility from node k's load (g, m) to (u, w) at x.
+
+    ``src`` (N, 7): where each node's load enters the fluid, its blob (um), and an arm (um):
+    a node's own position, eps and 0, or for a motor node whose reaction a cell body carries,
+    the body's centre, its radius and the node's offset from it (the load moves there with
+    its moment, m + arm x g)."""
+    pair_mobility(x[0] - src[k, 0], x[1] - src[k, 1], x[2] - src[k, 2], src[k, 3], mu, P)
+    a0, a1, a2 = src[k, 4], src[k, 5], src[k, 6]
+    if a0 != 0.0 or a1 != 0.0 or a2 != 0.0:
+        for r in range(6):  # the force columns gain P_m [arm]_x
+            p0, p1, p2 = P[r, 3], P[r, 4], P[r, 5]
+            P[r, 0] += p1 * a2 - p2 * a1
+            P[r, 1] += p2 * a0 - p0 * a2
+            P[r, 2] += p0 * a1 - p1 * a0
+
+
+@nb.njit(**_JIT)
 def _column_nodes(members, lo, hi, n, owner, xstart, xcol, seen):  # pragma: no cover
     """Sorted nodes that the rows of cluster members[lo:hi] reach through J."""
     out = []
@@ -44,7 +62,7 @@ def _column_nodes(members, lo, hi, n, owner, xstart, xcol, seen):  # pragma: no 
 
 @nb.njit(parallel=True, **_JIT)
 def cluster_blocks(
-    X, members, cstart, owner, J, xstart, xcol, xblock, slip, held, h, eps, mu, offset, blocks
+    X, members, cstart, owner, J, xstart, xcol, xblock, slip, held, h, src, mu, offset, blocks
 ):  # pragma: no cover - compiled
     """A = I - h M_c J by cluster: each cluster's diagonal block dense, what couples them COO.
 
@@ -53,7 +71,8 @@ def cluster_blocks(
     into ``blocks`` at offset[q], in the precision of ``blocks``.  J (N, 3, 6, 6): J[k, c]
     is d(g, m)_k / d(X, theta)_{k+c-1}; extras: for row node k, entries xstart[k]:xstart[k +
     1] of xcol (column node, in k's cluster) and xblock (6, 6).  slip (N,) um/(s g um s-2);
-    rows of ``held`` nodes are the identity (their increment is prescribed).  Returns the
+    rows of ``held`` nodes are the identity (their increment is prescribed); ``src`` where
+    each node's load enters the fluid (:func:`source_mobility`).  Returns the
     entries whose row and column lie in different clusters (the rod's elastic coupling
     across a cluster's ends) as rows, cols, vals (float64).  M_c is summed pair by pair as
     it is used, never stored.
@@ -99,7 +118,7 @@ def cluster_blocks(
             row = np.zeros((6, 6 * cols.size))  # -h (M J) for this node's six rows
             for b in range(nc):
                 k = members[lo + b]
-                pair_mobility(X[i, 0] - X[k, 0], X[i, 1] - X[k, 1], X[i, 2] - X[k, 2], eps, mu, P)
+                source_mobility(X[i], k, src, mu, P)
                 if b == a:
                     for r in range(3):
                         P[r, r] += slip[i]
@@ -137,11 +156,12 @@ def cluster_blocks(
 
 @nb.njit(**_JIT)
 def contact_columns(
-    X, members, cstart, cluster, held, slip, nodes, dirs, hk, eps, mu, U
+    X, members, cstart, cluster, held, slip, nodes, dirs, hk, src, mu, U
 ):  # pragma: no cover - compiled
     """U[:, q] += hk[q] (M_c + slip) w_q for contact terms q: w_q the unit forces dirs[q, p]
     (3,) on nodes[q, p] (p = 0, 1; -1 for none), M_c the mobility within each node's
-    cluster (members[cstart[c]:cstart[c + 1]]), rows of ``held`` nodes left zero."""
+    cluster (members[cstart[c]:cstart[c + 1]]; ``src`` as :func:`source_mobility`), rows of
+    ``held`` nodes left zero."""
     P = np.empty((6, 6))
     for q in range(nodes.shape[0]):
         for p in range(2):
@@ -153,7 +173,7 @@ def contact_columns(
                 a = members[m]
                 if held[a]:
                     continue
-                pair_mobility(X[a, 0] - X[k, 0], X[a, 1] - X[k, 1], X[a, 2] - X[k, 2], eps, mu, P)
+                source_mobility(X[a], k, src, mu, P)
                 for r in range(6):
                     acc = 0.0
                     for s in range(3):

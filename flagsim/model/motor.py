@@ -29,12 +29,18 @@ class Motor:
     tether takes up) is spread into the fluid like any other node's, so the flagellum
     exerts no net force or torque on the fluid; if False the tether absorbs it and the
     fluid feels the motor's net thrust and torque.
+
+    ``body_radius`` (um): if > 0, the reaction goes into the fluid not at the motor node's
+    own blob but at a cell body of this radius behind the motors, shared by every motor that
+    has one (:class:`flagsim.dynamics.rhs.Model`, ``body_sources``); needs
+    ``tether_reaction_on_fluid``.
     """
 
     position: tuple[float, float, float] = (0.0, 0.0, 0.0)
     axis: tuple[float, float, float] = (0.0, 0.0, 1.0)
     rate: float = 100.0
     tether_reaction_on_fluid: bool = True
+    body_radius: float = 0.0
     schedule: tuple[tuple[float, float], ...] = ()
 
     def rate_at(self, t: float) -> float:

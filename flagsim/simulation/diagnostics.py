@@ -196,9 +196,9 @@ class FrameSpec:
         sc = self.scene
         e = model.energy(state, sim.t)  # leaves this state's loads and strains in the model
         j = self._first_segs
-        flux = disk_flux(
-            self.disk, state.X, model.g, model.m, sc.eps, sc.fluid.viscosity, quadrature=self._quad
-        )
+        sources = model.sources(state.X)  # the nodes' and a cell body's
+        mu = sc.fluid.viscosity
+        flux = sum(disk_flux(self.disk, *src, mu, quadrature=self._quad) for src in sources)
         out = {
             "X": _pad(state.X, self._nodes),
             "tip": state.X[self._tips],
@@ -226,7 +226,7 @@ class FrameSpec:
             out[name] = np.array(getattr(sim.stepper, key), dtype=dtype)
         if self.radii.size:
             pts, weights, normal = self._radii_quad
-            along = rs_velocity(pts, state.X, model.g, model.m, sc.eps, sc.fluid.viscosity) @ normal
+            along = sum(rs_velocity(pts, *src, mu) for src in sources) @ normal
             ends = np.cumsum([0] + [w.size for w in weights])
             out["flux_by_radius"] = np.array(
                 [w @ along[a:b] for w, a, b in zip(weights, ends[:-1], ends[1:], strict=True)]
