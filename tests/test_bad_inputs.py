@@ -43,6 +43,15 @@ BAD = [
         ["motor.body_radius=0.5", "motor.tether_reaction_on_fluid=false"],
         r"tether_reaction_on_fluid=false keeps it out",
     ),
+    (
+        "a cell body behind motors facing opposite ways",
+        [
+            "scene.layout=list",
+            "motor.body_radius=0.5",
+            "+scene.flagella=[{position:[0,0,0],axis:[0,0,1]},{position:[3,0,0],axis:[0,0,-1]}]",
+        ],
+        r"axes cancel",
+    ),
     ("flagella overlapping at the start", ["scene=ring", "scene.radius=0.01"], r"overlap"),
     ("two flagella 0.05 um apart", ["scene=parallel", "scene.separation=0.05"], r"overlap"),
     (

@@ -10,7 +10,7 @@ import pytest
 import flagsim
 from flagsim.dynamics.rhs import Model
 from flagsim.dynamics.steppers import euler
-from flagsim.hydro import Disk
+from flagsim.hydro import Disk, rs_velocities, rs_velocity
 from flagsim.model.motor import Motor
 from flagsim.simulation.diagnostics import FrameSpec
 
@@ -159,7 +159,7 @@ def test_a_cell_body_carries_the_point_motors_reaction_and_keeps_both_free():
     into the fluid (about any point), unlike the anchored motor."""
     from flagsim.config.build import build_scene_from, to_config
 
-    cfg = {**COARSE, "flagellum": {"filament": {"length": 2.94}}}
+    cfg = {**COARSE, "flagellum": {"filament": {"length": 2.94}}, "tracers": {"count": 4}}
     point = Model(build_scene_from(to_config(cfg)))
     body = Model(build_scene_from(to_config({**cfg, "motor": {"body_radius": 0.5}})))
     state, dt = point.initial_state(), 1e-6
@@ -178,3 +178,15 @@ def test_a_cell_body_carries_the_point_motors_reaction_and_keeps_both_free():
     scale = np.abs(point.g[k]).max()
     assert scale > 0
     assert np.abs(force).max() < 1e-9 * scale and np.abs(torque).max() < 1e-9 * scale
+    # the flow the rod and the tracers move with is that of every source, the body's too
+    V, W, U = body.rates(state, 1e-3)
+    mu, sources = body.scene.fluid.viscosity, body.sources(state.X)
+    parts = [rs_velocities(state.X, *s, mu) for s in sources]
+    u, w = sum(p[0] for p in parts), sum(p[1] for p in parts)
+    u_tracers = sum(rs_velocity(state.P, *s, mu) for s in sources)
+    for got, want in (
+        (V[rest] - body.g[rest] * body._slip[rest], u[rest]),
+        (W[rest], w[rest]),
+        (U, u_tracers),
+    ):
+        np.testing.assert_allclose(got, want, rtol=1e-5, atol=1e-6 * np.abs(want).max())

@@ -22,7 +22,7 @@ from flagsim.kernels.contact import close_pairs
 from flagsim.model import layouts
 from flagsim.model.flagellum import Flagellum
 from flagsim.model.geometry import reference_rod
-from flagsim.model.motor import Motor, align_z
+from flagsim.model.motor import Motor, align_z, cell_body
 from flagsim.model.polymorph import TABLE_I, Form, PolymorphSchedule
 from flagsim.model.scene import Contact, Fluid, Scene, build_scene
 
@@ -404,6 +404,12 @@ def build_scene_from(c: Config) -> Scene:
         contact=Contact(stiffness=c.contact.stiffness, distance=c.contact.distance),
     )
     _check_apart(scene)
+    try:
+        cell_body([fl.motor for fl in scene.flagella if fl.motor and fl.motor.body_radius > 0])
+    except ValueError as e:
+        raise ConfigError(
+            f"motor.body_radius: {e}; place the motors so they face one way"
+        ) from None
     return dataclasses.replace(scene, tracers0=tracer_points(c, scene))
 
 

@@ -15,7 +15,6 @@ between kinks, no tracer work without tracers.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -28,6 +27,7 @@ from flagsim.kernels.contact import (
 )
 from flagsim.kernels.rod import energies, hold_motors, load_jacobian, loads
 from flagsim.kernels.stokes import rs_sums, rs_u_soa, rs_uw_soa
+from flagsim.model.motor import cell_body
 from flagsim.model.polymorph import PolymorphSchedule
 from flagsim.model.scene import Scene
 
@@ -39,23 +39,6 @@ class State:
     X: np.ndarray
     D: np.ndarray
     P: np.ndarray
-
-
-def _cell_body(motors: list) -> tuple[float, np.ndarray]:
-    """Radius (um) and centre (3,) of the cell body the ``motors`` share, (0, origin) without
-    one: a ball behind the motors along their mean axis with the motors on its surface, as
-    on a cell pole (one motor: centred a radius behind it; motors farther than a radius from
-    their centroid: centred on the centroid)."""
-    if not motors:
-        return 0.0, np.zeros(3)
-    axis = np.mean([np.asarray(m.axis) / np.linalg.norm(m.axis) for m in motors], axis=0)
-    if np.linalg.norm(axis) < 1e-6:
-        raise ValueError("motor.body_radius: the motors' axes cancel; no side of them is behind")
-    radius = float(motors[0].body_radius)
-    at = np.array([m.position for m in motors], dtype=float)
-    spread = float(np.mean(np.linalg.norm(at - at.mean(axis=0), axis=1)))
-    behind = math.sqrt(max(radius**2 - spread**2, 0.0))
-    return radius, at.mean(axis=0) - behind * axis / np.linalg.norm(axis)
 
 
 class _Polymorph:
@@ -174,7 +157,7 @@ class Model:
         self._base = np.array([base for _, _, base in self._motors]).reshape(-1, 3, 3)
         bodied = [(k, mot) for k, mot, _ in self._motors if mot.body_radius > 0]
         self._bodied = np.array([k for k, _ in bodied], dtype=np.int64)
-        self.body_radius, self.body_center = _cell_body([mot for _, mot in bodied])
+        self.body_radius, self.body_center = cell_body([mot for _, mot in bodied])
         self.body_g = np.zeros((1, 3))  # the body's load on the fluid (last loads)
         self.body_m = np.zeros((1, 3))
 
@@ -251,7 +234,8 @@ class Model:
 
     def load_parts(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         """The last :meth:`loads` (g, m) split by what applies them: "motor" (the motor
-        nodes: with the point motor, the tether's reaction), "hook" (the hooks' other
+        nodes: with the point motor, the tether's reaction; with a cell body nothing, the
+        body carries it, :meth:`sources`), "hook" (the hooks' other
         nodes), "filament" (their elastic loads) and "contact" (the repulsion).  They sum to
         (g, m), so the flow, linear in the loads, splits the same way."""
         sc = self.scene

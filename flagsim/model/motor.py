@@ -62,6 +62,23 @@ class Motor:
         return 2.0 * math.pi * (turns + r * (t - t_prev))
 
 
+def cell_body(motors: list[Motor]) -> tuple[float, np.ndarray]:
+    """Radius (um) and centre (3,) of the cell body the ``motors`` share, (0, origin) for
+    none: a ball behind the motors along their mean axis with the motors on its surface, as
+    on a cell pole (one motor: centred a radius behind it; motors farther than a radius from
+    their centroid: centred on the centroid).  ValueError if their axes cancel."""
+    if not motors:
+        return 0.0, np.zeros(3)
+    axis = np.mean([np.asarray(m.axis) / np.linalg.norm(m.axis) for m in motors], axis=0)
+    if np.linalg.norm(axis) < 1e-6:
+        raise ValueError("the motors' axes cancel: no side of them is behind")
+    radius = float(motors[0].body_radius)
+    at = np.array([m.position for m in motors], dtype=float)
+    spread = float(np.mean(np.linalg.norm(at - at.mean(axis=0), axis=1)))
+    behind = math.sqrt(max(radius**2 - spread**2, 0.0))
+    return radius, at.mean(axis=0) - behind * axis / np.linalg.norm(axis)
+
+
 def rotation_matrix(axis: np.ndarray, angle: float) -> np.ndarray:
     """Right-handed rotation by ``angle`` (rad) about unit ``axis``."""
     a = np.asarray(axis, float)
