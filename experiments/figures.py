@@ -72,7 +72,15 @@ def fig10(table, ax):
         ["flagellum.hook.length", "flagellum.hook.bend_ratio"], ascending=[True, False]
     )
     for i, (_, r) in enumerate(table.iterrows()):
-        ax.plot([r.bundle_onset_s, r.bundle_complete_s], [i, i], lw=6)
+        if np.isfinite(r.bundle_complete_s):
+            ax.plot([r.bundle_onset_s, r.bundle_complete_s], [i, i], lw=6)
+        else:  # the paper's buckled corner: a pair that never bundles, and why it did not
+            met = r.bundle_onset_s if np.isfinite(r.bundle_onset_s) else 0.0
+            ax.plot([met], [i], "kx")
+            ax.annotate(
+                f"met, no bundle by {r.t_end_s:g} s (hook at {r.max_hook_angle_deg:.0f} deg)",
+                (met, i), xytext=(6, 0), textcoords="offset points", va="center",
+            )  # fmt: skip
     ax.set_yticks(range(len(table)), [_hook(r) for _, r in table.iterrows()])
     ax.invert_yaxis()
     ax.set(xlabel="time (s)", title="Fig. 10: bundle onset to completion")
