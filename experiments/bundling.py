@@ -19,7 +19,7 @@ import itertools
 import numpy as np
 import xarray as xr
 
-from flagsim.analysis.metrics import BUNDLE_UM, MEET_UM, summary, tip_distances
+from flagsim.analysis.metrics import BUNDLE_UM, MEET_UM, summary, suspect_frames, tip_distances
 
 
 def closest_points(X: np.ndarray, s: np.ndarray) -> tuple[float, str]:
@@ -93,16 +93,28 @@ def footer(ds: xr.Dataset) -> str:
     if "bundle_complete_s" not in row:  # one flagellum: nothing to bundle
         return f"one flagellum: mean flux (t = 0 left out) {_mean(flux[1:])}\n{status}"
     done = row["bundle_complete_s"]
-    before = flux[t < row["bundle_onset_s"]] if np.isfinite(row["bundle_onset_s"]) else flux
-    after = flux[t >= done] if np.isfinite(done) else flux[:0]
+    bad = suspect_frames(ds)
+    trusted = ~bad & (t > 0)
+    before = (
+        trusted & (t < row["bundle_onset_s"]) if np.isfinite(row["bundle_onset_s"]) else trusted
+    )
+    after = trusted & (t >= done) if np.isfinite(done) else np.zeros_like(trusted)
     lines = [
         f"first meeting (points within {MEET_UM} um): {row['bundle_onset_s']:.3f} s; "
         f"bundle complete (every pair of tips within {BUNDLE_UM} um): {done:.3f} s",
-        f"mean flux before the first meeting (t = 0 left out) {_mean(before[1:])}; from "
-        f"completion on {_mean(after)} ({after.size} frames)",
-        status,
+        f"mean flux before the first meeting (t = 0 left out) {_mean(flux[before])}; from "
+        f"completion on {_mean(flux[after])} ({after.sum()} frames)",
     ]
-    return "\n".join(lines)
+    if bad.any():
+        lines.append(
+            f"left out of those means, {bad.sum()} frames whose contact force jumps over 4x "
+            "their neighbours' (a contact overshoot, docs/results.md): t = "
+            + ", ".join(f"{x:.3f}" for x in t[bad])
+            + " s, flux "
+            + ", ".join(f"{x:.0f}" for x in flux[bad])
+            + " um^3/s"
+        )
+    return "\n".join([*lines, status])
 
 
 def _mean(flux: np.ndarray) -> str:

@@ -9,7 +9,7 @@ import pytest
 import xarray as xr
 
 import flagsim
-from flagsim.analysis.metrics import axis_tilt_deg, summary
+from flagsim.analysis.metrics import axis_tilt_deg, summary, suspect_frames
 from flagsim.cli.movie import write_movie
 
 FIGURES = Path(__file__).resolve().parents[1] / "experiments" / "figures.py"
@@ -42,6 +42,17 @@ def test_bundle_onset_and_completion_from_the_tip_distances():
     assert row["steady_tip_distance_um"] == pytest.approx(0.1, abs=1e-9)
     never = summary(two_tips(np.linspace(0, 1, 11), lambda t: 2 + 0 * t))
     assert np.isnan(never["bundle_onset_s"]) and np.isnan(never["bundle_complete_s"])
+
+
+def test_a_frame_whose_contact_force_jumps_is_suspect_and_a_first_touch_is_not():
+    """Contact force (g um s^-2 = 1e3 pN) on two flagella: none, a first touch of 2 pN,
+    a bundle's 300 pN with one frame of 3000 pN (an overshoot), a bundle growing steadily
+    to 600 pN: only the overshoot is flagged."""
+    total = np.r_[np.zeros(5), 0.002, np.zeros(3), np.full(8, 0.3), 3.0, np.full(8, 0.3)]
+    total = np.r_[total, np.linspace(0.3, 0.6, 10)]
+    ds = xr.Dataset({"contact_force": (("time", "flagellum"), np.c_[total, total] / 2)})
+    assert np.flatnonzero(suspect_frames(ds)).tolist() == [17]
+    assert not suspect_frames(ds.drop_vars("contact_force").assign_coords(time=total)).any()
 
 
 def test_axis_tilt_measures_a_flagellum_leaning_over():

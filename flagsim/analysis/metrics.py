@@ -34,6 +34,26 @@ def closest_approach(ds: xr.Dataset) -> np.ndarray:
     return out
 
 
+def suspect_frames(
+    ds: xr.Dataset, factor: float = 4.0, floor_pN: float = 500.0, around: int = 3
+) -> np.ndarray:
+    """(time,) True where a frame's total contact force is over ``factor`` times the median
+    of its ``around`` neighbours on each side and over ``floor_pN``: a substep that pushed
+    many points into contact just before the frame, gone a frame later.  Such a frame's
+    flux is that overshoot's (-230 to -4718 um^3/s in the four such frames of the Fig. 8
+    and 12 runs, docs/results.md; docs/stability.md, "Overshoot into a new contact"), so
+    means over frames leave it out.  The floor keeps out first touches (a few pN among
+    zeros).  All False without contact."""
+    if "contact_force" not in ds:
+        return np.zeros(ds.sizes["time"], dtype=bool)
+    force = ds.contact_force.values.sum(axis=1)  # g um s^-2 = 1e3 pN
+    out = np.zeros(force.size, dtype=bool)
+    for i in range(force.size):
+        near = np.r_[force[max(i - around, 0) : i], force[i + 1 : i + 1 + around]]
+        out[i] = near.size > 0 and force[i] > max(factor * np.median(near), 1e-3 * floor_pN)
+    return out
+
+
 def axis_tilt_deg(ds: xr.Dataset) -> np.ndarray:
     """(time, flagellum) angle (deg) between each flagellum's axis now and at t = 0.
 
