@@ -23,14 +23,14 @@ _JIT = dict(cache=True, boundscheck=False, error_model="numpy")
 
 
 @nb.njit(**_JIT)
-def source_mobility(x, k, src, mu, P):  # pragma: no cover - compiled
-    """P (6, 6) <- the mobility from node k's load (g, m) to (u, w) at x.
+def source_mobility(x0, x1, x2, k, src, mu, P):  # pragma: no cover - compiled
+    """P (6, 6) <- the mobility from node k's load (g, m) to (u, w) at (x0, x1, x2).
 
     ``src`` (N, 7): where each node's load enters the fluid, its blob (um), and an arm (um):
     a node's own position, eps and 0, or for a motor node whose reaction a cell body carries,
     the body's centre, its radius and the node's offset from it (the load moves there with
     its moment, m + arm x g)."""
-    pair_mobility(x[0] - src[k, 0], x[1] - src[k, 1], x[2] - src[k, 2], src[k, 3], mu, P)
+    pair_mobility(x0 - src[k, 0], x1 - src[k, 1], x2 - src[k, 2], src[k, 3], mu, P)
     a0, a1, a2 = src[k, 4], src[k, 5], src[k, 6]
     if a0 != 0.0 or a1 != 0.0 or a2 != 0.0:
         for r in range(6):  # the force columns gain P_m [arm]_x
@@ -118,7 +118,7 @@ def cluster_blocks(
             row = np.zeros((6, 6 * cols.size))  # -h (M J) for this node's six rows
             for b in range(nc):
                 k = members[lo + b]
-                source_mobility(X[i], k, src, mu, P)
+                source_mobility(X[i, 0], X[i, 1], X[i, 2], k, src, mu, P)
                 if b == a:
                     for r in range(3):
                         P[r, r] += slip[i]
@@ -173,7 +173,7 @@ def contact_columns(
                 a = members[m]
                 if held[a]:
                     continue
-                source_mobility(X[a], k, src, mu, P)
+                source_mobility(X[a, 0], X[a, 1], X[a, 2], k, src, mu, P)
                 for r in range(6):
                     acc = 0.0
                     for s in range(3):
