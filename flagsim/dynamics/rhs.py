@@ -26,7 +26,7 @@ from flagsim.kernels.contact import (
     close_pairs,
 )
 from flagsim.kernels.rod import energies, hold_motors, load_jacobian, loads
-from flagsim.kernels.stokes import rs_sums, rs_u_soa, rs_uw_soa
+from flagsim.kernels.stokes import rs_sums, rs_u_soa, rs_uw_soa, soa
 from flagsim.model.motor import cell_body
 from flagsim.model.polymorph import PolymorphSchedule
 from flagsim.model.scene import Scene
@@ -294,19 +294,15 @@ class Model:
         V = self._uw[:3].T + g * self._slip
         W = np.ascontiguousarray(self._uw[3:].T, np.float64)
         U = self._u_tracers.T.astype(np.float64) if state.P.shape[0] else state.P
-        if self._bodied.size:  # one more source, float64 (N pairs)
-            body = (self.body_center[:, None], self.body_g.T, self.body_m.T)
+        for at, gs, ms, blob in self.sources(state.X)[1:]:  # a cell body: float64, N pairs
+            body, mu = (soa(at), soa(gs), soa(ms)), sc.fluid.viscosity
             uw = np.empty((6, sc.n_nodes))
-            rs_uw_soa(
-                np.ascontiguousarray(state.X.T), *body, self.body_radius, sc.fluid.viscosity, uw
-            )
+            rs_uw_soa(soa(state.X), *body, blob, mu, uw)
             V = V + uw[:3].T
             W += uw[3:].T
             if state.P.shape[0]:
                 u = np.empty((3, state.P.shape[0]))
-                rs_u_soa(
-                    np.ascontiguousarray(state.P.T), *body, self.body_radius, sc.fluid.viscosity, u
-                )
+                rs_u_soa(soa(state.P), *body, blob, mu, u)
                 U = U + u.T
         return V, W, U
 

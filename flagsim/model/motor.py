@@ -32,7 +32,7 @@ class Motor:
 
     ``body_radius`` (um): if > 0, the reaction goes into the fluid not at the motor node's
     own blob but at a cell body of this radius behind the motors, shared by every motor that
-    has one (:class:`flagsim.dynamics.rhs.Model`, ``body_sources``); needs
+    has one (:func:`cell_body`; its flow: :meth:`flagsim.dynamics.rhs.Model.sources`); needs
     ``tether_reaction_on_fluid``.
     """
 
