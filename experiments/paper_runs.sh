@@ -19,6 +19,13 @@ declare -A RUNS=(
   # ... and with it on a cell body of radius 1 um behind the motors (the four on its surface)
   [fig8_body]="experiment=fig8 motor.body_radius=1.0"
   [fig8_n1_body]="experiment=fig8 scene.n=1 motor.body_radius=1.0"
+  [fig8_n2_body]="experiment=fig8 scene.n=2 motor.body_radius=1.0"   # Fig. 9's trend over n
+  [fig8_n3_body]="experiment=fig8 scene.n=3 motor.body_radius=1.0"
+  # Figs. 12-14 at the quick preset (issue 11: every experiment to its end), point motor and body
+  [fig12_quick]="experiment=fig12 resolution=quick t_end=1.6"
+  [fig13_quick]="experiment=fig13 resolution=quick"
+  [fig12_quick_body]="experiment=fig12 resolution=quick t_end=1.6 motor.body_radius=1.0"
+  [fig13_quick_body]="experiment=fig13 resolution=quick motor.body_radius=1.0"
 )
 ORDER=(fig8_v5 fig12_v5 fig8_anchored fig13_v5 fig8_n1_body fig8_body fig8_n2 fig8_n3)
 for name in "${@:-${ORDER[@]}}"; do

@@ -221,11 +221,12 @@ def test_a_substep_that_overshoots_a_contact_is_rejected_not_left_to_the_guard()
 
 def test_a_substep_that_pushes_new_points_deep_into_contact_is_rejected():
     """Fig. 12's bundle at the paper's physics, from its state at 1.335 s: there one 5 us
-    substep brought a new stretch of two flagella together, 121 new point pairs within D_m
-    and down to 80 % inside it, which stopped the run on the guard (shear + stretch half the
-    elastic energy).  With the overlap check off that happens again; with it (the default)
-    that substep is rejected and retried shorter, and no pair of points of two flagella
-    comes closer than 0.9 D_m."""
+        substep brought a new stretch of two flagella together, 121 new point pairs within D_m
+        and down to 80 % inside it, which stopped the run on the guard (shear + stretch half the
+        elastic energy).  With the overlap check off (and the strain-jump check, which catches it
+    too) that happens again; with it (the default)
+        that substep is rejected and retried shorter, and no pair of points of two flagella
+        comes closer than 0.9 D_m."""
     from hydra import compose, initialize_config_dir
 
     from flagsim.cli.main import CONF
@@ -246,8 +247,11 @@ def test_a_substep_that_pushes_new_points_deep_into_contact_is_rejected():
     memory = {k.removeprefix("stepper_"): data[k] for k in data.files if k.startswith("stepper_")}
     closest = {}
     for overlap in (1.0, LinearlyImplicit().max_overlap):  # 1: no depth is too deep
-        stepper = LinearlyImplicit(
-            block=cfg.solver.block, merge=cfg.solver.merge, max_overlap=overlap
+        stepper = LinearlyImplicit(  # the strain-jump check, which also catches it, off
+            block=cfg.solver.block,
+            merge=cfg.solver.merge,
+            max_overlap=overlap,
+            max_strain_jump=np.inf,
         )
         stepper.recall(memory)
         state, t, rejected = (

@@ -13,7 +13,7 @@ from flagsim.dynamics.rhs import Model, State
 from flagsim.dynamics.stability import euler_limit
 from flagsim.dynamics.steppers import STEPPERS, BlowupError
 from flagsim.hydro import rs_velocities
-from flagsim.kernels.rod import loads, rotate_frames
+from flagsim.kernels.rod import loads, rotate_frames, strains
 from flagsim.kernels.stokes import pair_mobility
 
 from .conftest import straight
@@ -559,29 +559,58 @@ def test_a_step_map_past_minus_one_is_caught_and_the_substep_shortened():
     assert strain < 0.15  # shear/stretch strain stays that of the bundle
 
 
+def test_a_hook_the_point_motor_shears_is_followed_as_eulers_step_follows_it():
+    """fig4a's corner (eps = 5.5 ds, a 10.5 um filament, the point motor): the paper's Euler
+    step (1.25e-7 s) shears the motor's segment smoothly, 0.0168, 0.0264, 0.0373, 0.0496,
+    0.0654 at 1-5 ms (`flagsim experiment=fig4a discretization.eps_over_ds=5.5
+    flagellum.filament.length=10.5 solver=euler t_end=0.006 output.triads=true`,
+    docs/modelling.md).  At 5e-6 s the implicit step left that track at 3 ms (0.22, then
+    erratic) with no zigzag for the watch to see; checking every substep's strain jump it
+    stays on it."""
+    cfg = {
+        "discretization": {"eps_over_ds": 5.5},
+        "flagellum": {"filament": {"length": 10.5}},
+        "t_end": 0.005,
+        "output": {"every": 1e-3, "triads": True},
+    }
+    ds = flagsim.simulate(cfg)
+    model = Model(build_scene_from(to_config(cfg)))
+    sc = model.scene
+    omega, sigma = np.empty((sc.seg.size, 3)), np.empty((sc.seg.size, 3))
+    shear = []
+    for k in range(1, ds.time.size):
+        X = np.ascontiguousarray(ds.X.values[k].reshape(-1, 3), dtype=np.float64)
+        D = np.ascontiguousarray(ds.D.values[k].reshape(-1, 3, 3), dtype=np.float64)
+        strains(X, D, sc.seg, sc.ds, omega, sigma)
+        shear.append(np.abs(sigma[0]).max())
+    euler = [0.0168, 0.0264, 0.0373, 0.0496, 0.0654]
+    assert np.allclose(shear, euler, atol=0.003), shear
+
+
 def test_clusters_grow_before_the_substep_shortens():
-    """The same tight bundle with blocks of 16 in clusters of 4 blocks: the first failed
-    substep (within ten steps) grows the clusters instead of halving the step, and with 8
-    or 16 blocks of 16 (which of them depends on round-off: BLAS threads) the run goes on
-    at 5 us, where clusters held at 8 blocks from the start take substeps down to 6e-7 s
-    (the test above).  Grown, they stay past ``hold`` substeps (here 20): shrunk back in a
-    bundle that lasts, they would let its modes grow again."""
+    """The same tight bundle with blocks of 16 in clusters of 4 blocks: failed substeps
+    (from the twelfth step on) first grow the clusters, up to the cap, and only then halve the
+    substep, which is back at 5 us after ``hold`` substeps (here 20), where clusters held
+    at 8 blocks from the start take substeps down to 6e-7 s (the test above).  Grown, they
+    stay: shrunk back in a bundle that lasts, they would let its modes grow again."""
     data = np.load(Path(__file__).parent / "data" / "fig8_tight_bundle.npz")
     cfg = {"scene": {"layout": "ring", "n": 4}, "discretization": {"ds": 0.03, "eps_over_ds": 3.5}}
     model = Model(build_scene_from(to_config(cfg)), "float32")
     dt, steps = 5e-6, 60
     stepper = LinearlyImplicit(block=16, first_merge=4, merge=32, hold=20)
     state, t = State(data["X"].copy(), data["D"].copy(), np.zeros((0, 3))), float(data["t"])
-    blocks = []
+    blocks, shortened = [], []
     for _ in range(steps):
         state = stepper(model, state, t, dt)
         t += dt
         blocks.append(stepper.cluster_blocks)
+        shortened.append(stepper.h < dt)
     grown = next(i for i, b in enumerate(blocks) if b > 4)
     assert grown < steps - 20 and (np.diff(blocks) >= 0).all()  # never shrunk after
+    assert all(b == 32 for b, short in zip(blocks, shortened, strict=True) if short)
     model.loads(state.X, state.D, t)
-    assert stepper.cluster_blocks >= 8 and stepper.h == dt
-    assert stepper.accepted == steps and stepper.rejected <= 2
+    assert stepper.h == dt and stepper.accepted <= steps + stepper.hold
+    assert stepper.rejected <= 4
     assert np.abs(model.sigma).max() < 0.15
 
 

@@ -7,6 +7,7 @@ import xarray as xr
 import flagsim
 from flagsim.config.build import ConfigError, build_scene_from, to_config
 from flagsim.dynamics.stability import euler_limit
+from flagsim.model.motor import Motor
 from flagsim.simulation.guard import BlowupError
 
 SHORT = {"discretization": {"ds": 0.1}, "flagellum": {"filament": {"length": 2.94}}}
@@ -69,7 +70,7 @@ def test_guard_tells_a_folded_hook_from_a_blow_up_and_names_a_contact(short_rod)
     from flagsim.simulation.guard import BlowupGuard
     from flagsim.simulation.loop import Simulation
 
-    model = Model(short_rod())
+    model = Model(short_rod(motor=Motor(tether_reaction_on_fluid=False)))  # no motor model
     sim = Simulation(model, euler, 1e-6, 10, model.initial_state())
     guard = BlowupGuard(1, max_strain=1.0)
     model.sigma[:] = 0.0
@@ -86,6 +87,36 @@ def test_guard_tells_a_folded_hook_from_a_blow_up_and_names_a_contact(short_rod)
     model.last_contact_t = sim.t
     with pytest.raises(BlowupError, match=r"in contact .* solver\.integrator=adaptive"):
         guard(sim)
+
+
+@pytest.mark.parametrize(
+    "motor, named",
+    [
+        (Motor(), True),  # the point motor, its blob (0.35 um) over the 0.06 um hook
+        (Motor(tether_reaction_on_fluid=False), False),
+        (Motor(body_radius=0.5), False),
+    ],
+)
+def test_a_folded_hook_on_a_point_motor_names_the_motor_model(short_rod, motor, named):
+    """A hook that gives way next to a point motor whose blob covers it is most likely the
+    motor model's doing (docs/modelling.md, "A hook sheared by its own motor"): the stop
+    says so and what to rerun with; with the anchored motor or a cell body it does not."""
+    from flagsim.dynamics.rhs import Model
+    from flagsim.dynamics.steppers import euler
+    from flagsim.simulation.guard import BlowupGuard
+    from flagsim.simulation.loop import Simulation
+
+    model = Model(short_rod(motor=motor))
+    sim = Simulation(model, euler, 1e-6, 10, model.initial_state())
+    model.sigma[:] = 0.0
+    model.sigma[0, 0] = 1.5
+    with pytest.raises(BlowupError) as stop:
+        BlowupGuard(1, max_strain=1.0)(sim)
+    assert sim.stop_reason == "hook folded"
+    said = str(stop.value)
+    assert ("point motor is the likely cause" in said) == named
+    assert ("motor.body_radius=0.5" in said) == named
+    assert ("eps = 0.35 um, over the whole 0.06 um hook" in said) == named
 
 
 @pytest.mark.parametrize("factor, bounded", [(0.95, True), (1.3, False)])

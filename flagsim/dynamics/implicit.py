@@ -32,7 +32,7 @@ Step control.  A substep whose factorization is singular, whose solution is not 
 or which moves a point by more than ``max_move`` x eps or turns a triad by more than
 ``max_turn`` rad (far past any physical motion in one step, and past the at most D_m < eps
 by which a contact pushes two points apart; the signature of a diverging step), or whose
-strains jump while the step map is seen going unstable (:meth:`LinearlyImplicit._strained`),
+largest strain jumps (:meth:`LinearlyImplicit._strained`),
 or which pushes two flagella deep into contact (:meth:`LinearlyImplicit._overlapping`) is
 rejected: the state is kept and the substep retried (below).  Before that, a step map
 gone unstable shows as a sawtooth in time: the point velocities zigzag from substep to
@@ -272,6 +272,7 @@ class LinearlyImplicit:
         self._change = None  # their change from the substep before, um/s
         self._wobble = 0.0  # its velocity jump, in eps (see _watch)
         self._growing = 0  # substeps the jump has grown in a row
+        self._strain_change = 0.0  # the last substep's change of the largest strain
         self.accepted = 0
         self.rejected = 0
         self.factorizations = 0
@@ -448,24 +449,33 @@ class LinearlyImplicit:
         turn = np.sqrt((dq[:, 3:] ** 2).sum(axis=1)).max(initial=0.0)
         return move <= self.max_move and turn <= self.max_turn
 
-    def _strained(self, model: Model, new: State) -> bool:
+    def _strained(self, model: Model, new: State) -> tuple[bool, float]:
         """Whether the substep to ``new`` raised the largest shear/stretch strain by more than
-        ``max_strain_jump``; asked only while the watch sees the point velocities zigzag,
-        growing, two substeps in a row (:meth:`_watch`).  A mode of the step map that
-        doubles a substep outruns the watch's eight: Fig. 10's pair at quick (120 nm hook
-        at a/40, 0.425 s), a contact pair split between two clusters (only each point's own
-        block implicit, so their relative motion half explicit), grew its largest move a
-        substep 0.0015 -> 0.077 um in nine substeps and its strain at the contact 0.02,
-        0.037, 0.086, 0.12, 0.27 in the last four, which stopped the sweep's job on the
-        guard.  Such a substep is rejected at its first jump, and the remedy grows the
-        clusters.  Physical strains change by ~1e-4 a substep, by < 5e-3 in Fig. 8's tight
-        bundle at the paper's physics, and by up to 0.03 as a coarse rod relaxes from far
-        out of equilibrium, smoothly: without the zigzag that is not a failed substep."""
+        ``max_strain_jump`` where that is no smooth rise (the watch sees the point velocities
+        zigzag, growing, two substeps in a row, or the last substep lowered it), and the
+        change itself.  Two modes of the step map outrun the watch's eight zigzags.  One
+        doubles a substep: Fig. 10's pair at quick (120 nm hook at a/40, 0.425 s), a
+        contact pair split between two clusters (only each point's own block implicit, so
+        their relative motion half explicit), grew its largest move a substep 0.0015 ->
+        0.077 um in nine substeps and its strain at the contact 0.02, 0.037, 0.086, 0.12,
+        0.27 in the last four, which stopped the sweep's job on the guard.  The other
+        oscillates over ~6 substeps, so the velocities never zigzag: a 10.5 um flagellum on
+        a point motor at eps = 5.5 ds (fig4a's corner), whose hook the paper's Euler step
+        shears smoothly to 0.116 by 12 ms, left that track at 5e-6 s from 2.5 ms, its
+        strain swinging +-1e-4, then +0.012 after -0.010 at 2.78 ms, to 0.22 against
+        Euler's 0.037 at 3 ms and erratic after (docs/modelling.md, "A hook sheared by its
+        own motor").  Such a substep is rejected at its first jump, and the remedy grows
+        the clusters or halves the substep.  Physical strains change by ~1e-4 a substep, by
+        < 5e-3 in Fig. 8's tight bundle at the paper's physics, and by up to 0.03 a
+        substep, rising smoothly, as a coarse rod relaxes from far out of equilibrium
+        (`test_the_implicit_step_converges_at_first_order`): not a failed substep."""
         sc = model.scene
         omega, sigma = np.empty_like(model.omega), np.empty_like(model.sigma)
         strains(new.X, new.D, sc.seg, sc.ds, omega, sigma)
         before = np.abs(model.sigma).max(initial=0.0)  # of the state the substep left
-        return not np.abs(sigma).max(initial=0.0) <= before + self.max_strain_jump
+        change = np.abs(sigma).max(initial=0.0) - before
+        unsmooth = self._growing >= 2 or self._strain_change < 0
+        return bool(unsmooth and not change <= self.max_strain_jump), float(change)
 
     def _overlapping(self, model: Model, state: State, new: State) -> bool:
         """Whether the substep to ``new`` pushed points of two flagella deeper into contact
@@ -496,6 +506,7 @@ class LinearlyImplicit:
             "merge": np.int64(self.cluster_blocks),
             "wobble": np.float64(self._wobble),
             "growing": np.int64(self._growing),
+            "strain_change": np.float64(self._strain_change),
             "accepted": np.int64(self.accepted),
             "rejected": np.int64(self.rejected),
             "factorizations": np.int64(self.factorizations),
@@ -513,6 +524,7 @@ class LinearlyImplicit:
         self.cluster_blocks = min(int(memory.get("merge", self.first_merge)), self.merge)
         self._wobble = float(memory.get("wobble", 0.0))
         self._growing = int(memory.get("growing", 0))
+        self._strain_change = float(memory.get("strain_change", 0.0))
         for key in ("accepted", "rejected", "factorizations"):
             setattr(self, key, int(memory.get(key, 0)))
         self._rate = memory.get("rate")
@@ -583,10 +595,8 @@ class LinearlyImplicit:
             dq, U = self._solve(model, state, t, h, scheduled)
             scheduled = False
             new = None if dq is None else _moved(model, state, dq, h, U, t + h)
-            if new is not None and (
-                (self._growing >= 2 and self._strained(model, new))
-                or self._overlapping(model, state, new)
-            ):
+            jumped, change = (False, 0.0) if new is None else self._strained(model, new)
+            if new is not None and (jumped or self._overlapping(model, state, new)):
                 new = None
             if new is None:
                 self.rejected += 1
@@ -597,6 +607,7 @@ class LinearlyImplicit:
                 self._remedy(h, t, dt)  # the mode is still small: keep this substep
             state = new
             t += h
+            self._strain_change = change
             self.accepted += 1
             if self.h < dt:
                 self._held_for += 1

@@ -80,9 +80,41 @@ class BlowupGuard:
         on_hook = not bad_x.any() and bool(
             np.all((0 <= bad_nodes) & (bad_nodes <= hook_segments(sc, f)))
         )
+        if on_hook and _point_motor_over_hook(sc, f):
+            advice = _point_motor_advice(sc, f)
         # recorded in the result (run_status), so a sweep table can tell the two apart
         sim.stop_reason = "hook folded" if on_hook else "blew up"
         raise BlowupError(
             f"simulation blew up at t = {sim.t:.6g} s (step {sim.step}): {what} on flagellum "
             f"{f}, node {node - sc.offsets[f]}.  {advice}  Frames up to here are kept."
         )
+
+
+def _point_motor_over_hook(scene, f: int) -> bool:
+    """Whether flagellum ``f``'s motor puts its tether's reaction into the fluid at its own
+    node (the point motor) with a blob wider than the hook, so that it acts on the hook."""
+    fl = scene.flagella[f]
+    motor = fl.motor
+    return (
+        motor is not None
+        and motor.tether_reaction_on_fluid
+        and motor.body_radius == 0
+        and scene.eps > fl.hook_length
+    )
+
+
+def _point_motor_advice(scene, f: int) -> str:
+    # Measured (docs/modelling.md, "A hook sheared by its own motor"): at eps = 5.5 ds on a
+    # 10.5 um filament the paper's Euler step settles at a 12 % shear of the motor's
+    # segment and 5e4 pN nm, and larger steps wander from there until the hook "folds";
+    # with a cell body the same rod holds 0.09 % and 2.3e3 pN nm.
+    hook = scene.flagella[f].hook_length
+    return (
+        "The point motor is the likely cause: its tether's reaction enters the fluid at the "
+        f"motor node's own blob (eps = {scene.eps:.3g} um, over the whole {hook:.3g} um hook), "
+        "where it turns the fluid against the hook, and at large blobs the hook shears "
+        "instead of turning (docs/modelling.md, 'A hook sheared by its own motor').  Rerun "
+        "with the reaction on a cell body (motor.body_radius=0.5) or kept out of the fluid "
+        "(motor.tether_reaction_on_fluid=false), or with a smaller blob "
+        "(discretization.eps_over_ds); if the hook folds there too, it folds."
+    )

@@ -1,0 +1,65 @@
+"""How hard a run's motors strain their hooks, frame by frame: a Markdown table for
+docs/modelling.md ("A hook sheared by its own motor").
+
+    python experiments/hook_strain.py RESULT.h5 [--flagellum 0]
+
+For a result recorded with ``output.triads=true``: per output time, the largest shear/
+stretch strain of the flagellum's first segment (at its motor), the largest of its other
+segments, the share of shear + stretch in its elastic energy (a physical rod: well under
+1 %), and the motor torque (pN nm).  The scene is rebuilt from the run's own config.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+import xarray as xr
+from omegaconf import OmegaConf
+
+from flagsim.config.build import build_scene_from, to_config
+from flagsim.dynamics.rhs import Model
+from flagsim.kernels.rod import energies, strains
+
+PN_NM = 1e-6  # g um^2/s^2 in pN nm
+
+
+def rows(ds: xr.Dataset, f: int) -> list[tuple[float, float, float, float, float]]:
+    """(t s, motor segment strain, largest other strain, shear+stretch share, torque pN nm)
+    per frame after the first."""
+    if "D" not in ds:
+        raise SystemExit("the result has no triads: rerun with output.triads=true")
+    cfg = OmegaConf.to_container(OmegaConf.create(str(ds.attrs["config"])), resolve=True)
+    model = Model(build_scene_from(to_config(cfg)))
+    sc = model.scene
+    first, last = int(sc.offsets[f]) - f, int(sc.offsets[f + 1]) - f - 1  # its segments
+    omega, sigma = np.empty((sc.seg.size, 3)), np.empty((sc.seg.size, 3))
+    out = []
+    for k in range(1, ds.time.size):
+        X = np.ascontiguousarray(ds.X.values[k].reshape(-1, 3), dtype=np.float64)
+        D = np.ascontiguousarray(ds.D.values[k].reshape(-1, 3, 3), dtype=np.float64)
+        strains(X, D, sc.seg, sc.ds, omega, sigma)
+        e = energies(omega, sigma, sc.a, sc.b, model.omega0, sc.ds)[first:last]
+        size = np.abs(sigma[first:last]).max(axis=1)
+        share = (e[:, 2] + e[:, 3]).sum() / e.sum()
+        torque = float(ds.motor_torque.values[k, f]) / PN_NM
+        out.append((float(ds.time[k]), size[0], size[1:].max(), share, torque))
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("result")
+    parser.add_argument("--flagellum", type=int, default=0)
+    args = parser.parse_args()
+    with xr.open_dataset(args.result, engine="h5netcdf") as ds:
+        table = rows(ds.load(), args.flagellum)
+    head = ["t (s)", "motor segment's strain", "largest other", "shear + stretch", "torque (pN nm)"]
+    print("| " + " | ".join(head) + " |")
+    print("|---|---|---|---|---|")
+    for t, motor, other, share, torque in table:
+        print(f"| {t:.3f} | {motor:.4f} | {other:.4f} | {share:.2%} | {torque:.3g} |")
+
+
+if __name__ == "__main__":
+    main()
