@@ -1,5 +1,6 @@
 """Post-processing: metrics against hand-made series, figures and movies from real runs."""
 
+import importlib.util
 import subprocess
 import sys
 from pathlib import Path
@@ -140,8 +141,6 @@ def test_the_bundling_footer_reads_first_meeting_and_completion_off_the_tips():
     """Three frames of Fig. 12's layout made up: apart, then two flagella 0.1 um apart (met),
     then every tip within 0.1 um (complete): the footer gives those times and the flux from
     completion on."""
-    import importlib.util
-    from pathlib import Path
 
     import xarray as xr
 
@@ -156,10 +155,7 @@ def test_the_bundling_footer_reads_first_meeting_and_completion_off_the_tips():
     tip[1, 1] = tip[1, 0] + [0.1, 0.0, 0.0]
     tip[2, 1:] = tip[2, :1] + [0.1, 0.0, 0.0]
     ds = ds.assign(X=(ds.X.dims, X), tip=(ds.tip.dims, tip), flux=("time", [0.0, 5.0, 7.0]))
-    script = Path(__file__).parents[1] / "experiments" / "bundling.py"
-    spec = importlib.util.spec_from_file_location("bundling", script)
-    bundling = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(bundling)
+    bundling = _experiment("bundling")
     text = bundling.footer(ds)
     assert "0.2 um): 0.100 s" in text and "0.5 um): 0.200 s" in text
     assert "before the first meeting (t = 0 left out) -" in text
@@ -179,8 +175,35 @@ def test_the_bundling_table_of_one_flagellum_has_no_pairs_and_no_traceback(tmp_p
     assert "one flagellum: mean flux" in printed
 
 
+def _experiment(name: str):
+    """The script experiments/NAME.py as a module."""
+    script = Path(__file__).parents[1] / "experiments" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(name, script)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
 def _bundling(result, *args) -> str:
     """What `experiments/bundling.py RESULT ARGS` prints."""
     script = Path(__file__).parents[1] / "experiments" / "bundling.py"
     cmd = [sys.executable, str(script), str(result), *args]
     return subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
+
+
+def test_hook_strain_reads_the_motor_segments_strain_off_the_triads():
+    """`experiments/hook_strain.py` on a made-up frame: the rest state with every node past
+    the motor shifted by 1e-4 um along the motor axis (the hook's) stretches the motor's
+    segment alone, by that shift's share along the segment over its length (it leans 1 deg
+    off the axis), no other segment strained, all of the elastic energy in stretch."""
+    cfg = {"t_end": 0.0, "discretization": {"ds": 0.1}, "output": {"triads": True}}
+    rest = flagsim.simulate({**cfg, "solver": {"integrator": "euler", "dt": 1e-6}})
+    moved = rest.copy(deep=True)
+    moved["X"][0, 0, 1:, 2] += 1e-3 * 0.1  # the motor axis is +z
+    ds = xr.concat([rest, moved.assign_coords(time=[1e-3])], dim="time")
+    hook_strain = _experiment("hook_strain")
+    ((t, motor, other, share, torque),) = hook_strain.rows(ds, 0)
+    assert t == 1e-3 and torque == 0.0
+    d = rest.X.values[0, 0, 1] - rest.X.values[0, 0, 0]  # the segment, along its D3 at rest
+    assert motor == pytest.approx(1e-4 * d[2] / (d @ d), rel=1e-6)
+    assert other < 1e-9 and share == pytest.approx(1.0, abs=1e-6)
