@@ -186,26 +186,16 @@ def test_a_substep_that_overshoots_a_contact_is_rejected_not_left_to_the_guard()
     the sweep's job there (shear + stretch 82 % of the elastic energy).  Checked here both
     ways, so that the reproduction cannot silently vanish: with the strain check off the
     overshoot happens, with it (the default) the first jump is rejected and redone with
-    grown clusters, and the strains stay a rod's (0.02)."""
-    from hydra import compose, initialize_config_dir
-
-    from flagsim.cli.main import CONF
-    from flagsim.config.build import build_scene_from, to_config
-    from flagsim.config.schema import register
+    grown clusters, and the strains stay a rod's (0.02).  (The overlap check, which since
+    session 12 catches it too, is off in both.)"""
     from flagsim.dynamics.implicit import LinearlyImplicit
-    from flagsim.dynamics.rhs import Model, State
+    from flagsim.dynamics.rhs import State
 
-    data = np.load(Path(__file__).parent / "data" / "fig10_quick_overshoot.npz")
-    register()
-    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
-        overrides = [*data["overrides"].tolist(), "resolution=quick"]
-        cfg = to_config(OmegaConf.to_container(compose("config", overrides), resolve=True))
-    model = Model(build_scene_from(cfg), cfg.solver.precision)
-    memory = {k.removeprefix("stepper_"): data[k] for k in data.files if k.startswith("stepper_")}
+    data, cfg, model, memory = _stored_run_state("fig10_quick_overshoot", "resolution=quick")
     dt = cfg.solver.dt
     largest = {}
     for jump in (np.inf, LinearlyImplicit().max_strain_jump):
-        stepper = LinearlyImplicit(block=cfg.solver.block, max_strain_jump=jump)
+        stepper = LinearlyImplicit(block=cfg.solver.block, max_strain_jump=jump, max_overlap=1.0)
         stepper.recall(memory)
         state, t, largest[jump] = State(data["X"], data["D"], np.zeros((0, 3))), float(data["t"]), 0
         rejected = stepper.rejected
@@ -219,32 +209,71 @@ def test_a_substep_that_overshoots_a_contact_is_rejected_not_left_to_the_guard()
     assert min(largest.values()) < 0.025
 
 
-def test_a_substep_that_pushes_new_points_deep_into_contact_is_rejected():
-    """Fig. 12's bundle at the paper's physics, from its state at 1.335 s: there one 5 us
-        substep brought a new stretch of two flagella together, 121 new point pairs within D_m
-        and down to 80 % inside it, which stopped the run on the guard (shear + stretch half the
-        elastic energy).  With the overlap check off (and the strain-jump check, which catches it
-    too) that happens again; with it (the default)
-        that substep is rejected and retried shorter, and no pair of points of two flagella
-        comes closer than 0.9 D_m."""
+def _stored_run_state(name: str, *more: str):
+    """(data, config, model, stepper memory) of tests/data/NAME.npz: a run's state with its
+    config overrides (and ``more``) and its stepper's memory, as a checkpoint keeps them."""
     from hydra import compose, initialize_config_dir
 
     from flagsim.cli.main import CONF
     from flagsim.config.build import build_scene_from, to_config
     from flagsim.config.schema import register
-    from flagsim.dynamics.implicit import LinearlyImplicit
-    from flagsim.dynamics.rhs import Model, State
-    from flagsim.kernels.contact import close_pairs
+    from flagsim.dynamics.rhs import Model
 
-    data = np.load(Path(__file__).parent / "data" / "fig12_new_contact_overshoot.npz")
+    data = np.load(Path(__file__).parent / "data" / f"{name}.npz")
     register()
     with initialize_config_dir(config_dir=CONF, version_base="1.3"):
-        cfg = to_config(
-            OmegaConf.to_container(compose("config", data["overrides"].tolist()), resolve=True)
-        )
+        overrides = [*data["overrides"].tolist(), *more]
+        cfg = to_config(OmegaConf.to_container(compose("config", overrides), resolve=True))
     model = Model(build_scene_from(cfg), cfg.solver.precision)
-    sc, dt = model.scene, cfg.solver.dt
     memory = {k.removeprefix("stepper_"): data[k] for k in data.files if k.startswith("stepper_")}
+    return data, cfg, model, memory
+
+
+def test_a_substep_that_brings_many_shallow_new_contacts_is_rejected():
+    """Fig. 12 at quick, from its state at 0.4645 s: there one 1e-5 s substep brought 58 new
+    point pairs within D_m, none 2 % inside it, but their depths adding to 0.25 D_m (the
+    bundle's pairs together hold ~0.01), and that frame's contact force and flux jumped
+    (-158 um^3/s between 30s).  With the overlap check off it happens again; with it the
+    substep is rejected and the contact's summed depth stays that of a bundle."""
+    from flagsim.dynamics.implicit import LinearlyImplicit
+    from flagsim.dynamics.rhs import State
+    from flagsim.kernels.contact import close_pairs
+
+    data, cfg, model, memory = _stored_run_state("fig12_quick_shallow_overshoot")
+    sc, dt = model.scene, cfg.solver.dt
+    summed = {}
+    for overlap in (1.0, LinearlyImplicit().max_overlap):  # 1: never too deep
+        stepper = LinearlyImplicit(block=cfg.solver.block, merge=cfg.solver.merge)
+        stepper.max_overlap = overlap
+        stepper.recall(memory)
+        state, t = State(data["X"], data["D"], np.zeros((0, 3))), float(data["t"])
+        rejected = stepper.rejected
+        summed[overlap] = 0.0
+        for _ in range(70):  # the overshoot came at the 50th step, 0.465 s
+            state = stepper(model, state, t, dt)
+            t += dt
+            pairs = close_pairs(state.X, sc.owner, sc.contact.distance)
+            d = np.linalg.norm(state.X[pairs[:, 0]] - state.X[pairs[:, 1]], axis=1)
+            summed[overlap] = max(summed[overlap], (1 - d / sc.contact.distance).sum())
+        if overlap < 1:
+            assert stepper.rejected > rejected
+    assert summed[1.0] > 0.2  # the overshoot, as in the run
+    assert summed[LinearlyImplicit().max_overlap] < 0.1
+
+
+def test_a_substep_that_pushes_new_points_deep_into_contact_is_rejected():
+    """Fig. 12's bundle at the paper's physics, from its state at 1.335 s: there one 5 us
+    substep brought a new stretch of two flagella together, 121 new point pairs within D_m
+    and down to 80 % inside it, which stopped the run on the guard (shear + stretch half the
+    elastic energy).  With the overlap check off (and the strain-jump check, which catches
+    it too) that happens again; with it (the default) that substep is rejected and retried
+    shorter, and no pair of points of two flagella comes closer than 0.9 D_m."""
+    from flagsim.dynamics.implicit import LinearlyImplicit
+    from flagsim.dynamics.rhs import State
+    from flagsim.kernels.contact import close_pairs
+
+    data, cfg, model, memory = _stored_run_state("fig12_new_contact_overshoot")
+    sc, dt = model.scene, cfg.solver.dt
     closest = {}
     for overlap in (1.0, LinearlyImplicit().max_overlap):  # 1: no depth is too deep
         stepper = LinearlyImplicit(  # the strain-jump check, which also catches it, off

@@ -479,23 +479,30 @@ class LinearlyImplicit:
 
     def _overlapping(self, model: Model, state: State, new: State) -> bool:
         """Whether the substep to ``new`` pushed points of two flagella deeper into contact
-        than ``max_overlap`` x D_m where they were not that deep before.  Contacts under
-        load sit within 0.5 % of D_m (Figs. 8 and 12's bundles: 0.0795-0.08 um for D_m =
-        0.08 um); a substep that brings a new stretch of two flagella together is explicit
-        in their repulsion, and in Fig. 12's bundle one such 5 us substep (1.3355 s) put
-        121 new pairs within D_m, down to 80 % inside it, the strain there to 0.6 and
-        shear + stretch to half the elastic energy, which stopped the run on the guard
-        (the frame at 0.67 s, the same).  Such a substep is rejected and retried shorter
-        (``max_overlap`` = 1: never)."""
+        than ``max_overlap`` x D_m where they were not that deep before, or brought new
+        pairs within D_m whose depths add up to more than that.  Contacts under load sit
+        within 0.5 % of D_m (Figs. 8 and 12's bundles: 0.0795-0.08 um for D_m = 0.08 um); a
+        substep that brings a new stretch of two flagella together is explicit in their
+        repulsion, and in Fig. 12's bundle one such 5 us substep (1.3355 s) put 121 new
+        pairs within D_m, down to 80 % inside it, the strain there to 0.6 and shear +
+        stretch to half the elastic energy, which stopped the run on the guard (the frame
+        at 0.67 s, the same).  Shallow but many does the same to a frame: at quick (Fig. 12,
+        0.465 s) one 1e-5 s substep brought 58 new pairs within D_m, none 2 % inside, their
+        depths adding to 0.25 D_m (a bundle's pairs together: ~0.01), and the frame's
+        contact force and flux jumped (-158 um^3/s between 30s).  Such a substep is
+        rejected and retried shorter (``max_overlap`` = 1: never)."""
         sc = model.scene
-        if sc.n_flagella < 2:
+        if sc.n_flagella < 2 or self.max_overlap >= 1:
             return False
-        depth = (1.0 - self.max_overlap) * sc.contact.distance
-        deep = close_pairs(new.X, sc.owner, depth)
-        if not deep.shape[0]:
+        dm = sc.contact.distance
+        close = close_pairs(new.X, sc.owner, dm)
+        if not close.shape[0]:
             return False
-        before = np.linalg.norm(state.X[deep[:, 0]] - state.X[deep[:, 1]], axis=1)
-        return bool((before > depth).any())
+        i, j = close.T
+        inside = 1.0 - np.linalg.norm(new.X[i] - new.X[j], axis=1) / dm  # depth, in D_m
+        was = 1.0 - np.linalg.norm(state.X[i] - state.X[j], axis=1) / dm
+        deeper = (inside > self.max_overlap) & (was < self.max_overlap)
+        return bool(deeper.any() or inside[was <= 0].sum() > self.max_overlap)
 
     def memory(self) -> dict[str, np.ndarray]:
         """What a checkpoint keeps so that a resumed run repeats this one (the factorization
