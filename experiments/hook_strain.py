@@ -17,9 +17,10 @@ import numpy as np
 import xarray as xr
 from omegaconf import OmegaConf
 
+from flagsim.analysis.metrics import frame_strains
 from flagsim.config.build import build_scene_from, to_config
 from flagsim.dynamics.rhs import Model
-from flagsim.kernels.rod import energies, strains
+from flagsim.kernels.rod import energies
 
 PN_NM = 1e-6  # g um^2/s^2 in pN nm
 
@@ -33,12 +34,9 @@ def rows(ds: xr.Dataset, f: int) -> list[tuple[float, float, float, float, float
     model = Model(build_scene_from(to_config(cfg)))
     sc = model.scene
     first, last = int(sc.offsets[f]) - f, int(sc.offsets[f + 1]) - f - 1  # its segments
-    omega, sigma = np.empty((sc.seg.size, 3)), np.empty((sc.seg.size, 3))
     out = []
     for k in range(1, ds.time.size):
-        X = np.ascontiguousarray(ds.X.values[k].reshape(-1, 3), dtype=np.float64)
-        D = np.ascontiguousarray(ds.D.values[k].reshape(-1, 3, 3), dtype=np.float64)
-        strains(X, D, sc.seg, sc.ds, omega, sigma)
+        omega, sigma = frame_strains(ds, sc, k)
         e = energies(omega, sigma, sc.a, sc.b, model.omega0, sc.ds)[first:last]
         size = np.abs(sigma[first:last]).max(axis=1)
         share = (e[:, 2] + e[:, 3]).sum() / e.sum()

@@ -7,13 +7,14 @@ import numpy as np
 import pytest
 
 import flagsim
+from flagsim.analysis.metrics import frame_strains
 from flagsim.config.build import ConfigError, build_scene_from, to_config
 from flagsim.dynamics.implicit import LinearlyImplicit, new_pairs, node_blocks
 from flagsim.dynamics.rhs import Model, State
 from flagsim.dynamics.stability import euler_limit
 from flagsim.dynamics.steppers import STEPPERS, BlowupError
 from flagsim.hydro import rs_velocities
-from flagsim.kernels.rod import loads, rotate_frames, strains
+from flagsim.kernels.rod import loads, rotate_frames
 from flagsim.kernels.stokes import pair_mobility
 
 from .conftest import straight
@@ -574,15 +575,8 @@ def test_a_hook_the_point_motor_shears_is_followed_as_eulers_step_follows_it():
         "output": {"every": 1e-3, "triads": True},
     }
     ds = flagsim.simulate(cfg)
-    model = Model(build_scene_from(to_config(cfg)))
-    sc = model.scene
-    omega, sigma = np.empty((sc.seg.size, 3)), np.empty((sc.seg.size, 3))
-    shear = []
-    for k in range(1, ds.time.size):
-        X = np.ascontiguousarray(ds.X.values[k].reshape(-1, 3), dtype=np.float64)
-        D = np.ascontiguousarray(ds.D.values[k].reshape(-1, 3, 3), dtype=np.float64)
-        strains(X, D, sc.seg, sc.ds, omega, sigma)
-        shear.append(np.abs(sigma[0]).max())
+    scene = build_scene_from(to_config(cfg))
+    shear = [np.abs(frame_strains(ds, scene, k)[1][0]).max() for k in range(1, ds.time.size)]
     euler = [0.0168, 0.0264, 0.0373, 0.0496, 0.0654]
     assert np.allclose(shear, euler, atol=0.003), shear
 

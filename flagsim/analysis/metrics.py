@@ -13,9 +13,21 @@ import itertools
 import numpy as np
 import xarray as xr
 
+from flagsim.kernels.rod import strains
+from flagsim.model.scene import Scene
 from flagsim.simulation.stops import BUNDLE_UM, pair_distances
 
 MEET_UM = 0.2
+
+
+def frame_strains(ds: xr.Dataset, scene: Scene, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """Bend/twist strain omega (S, 3) and shear/stretch strain sigma (S, 3) of frame ``k`` of
+    a result recorded with triads (``output.triads``), ``scene`` the run's."""
+    X = np.ascontiguousarray(ds.X.values[k].reshape(-1, 3), dtype=np.float64)
+    D = np.ascontiguousarray(ds.D.values[k].reshape(-1, 3, 3), dtype=np.float64)
+    omega, sigma = np.empty((scene.seg.size, 3)), np.empty((scene.seg.size, 3))
+    strains(X, D, scene.seg, scene.ds, omega, sigma)
+    return omega, sigma
 
 
 def tip_distances(ds: xr.Dataset) -> np.ndarray:
