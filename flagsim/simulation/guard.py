@@ -106,8 +106,7 @@ def _point_motor_over_hook(scene, f: int) -> bool:
 def _point_motor_advice(scene, f: int) -> str:
     # Measured (docs/modelling.md, "A hook sheared by its own motor"): at eps = 5.5 ds on a
     # 10.5 um filament the paper's Euler step settles at a 12 % shear of the motor's
-    # segment and 5e4 pN nm, and larger steps wander from there until the hook "folds";
-    # with a cell body the same rod holds 0.09 % and 2.3e3 pN nm.
+    # segment and 5e4 pN nm; with a cell body the same rod holds 0.09 % and 2.3e3 pN nm.
     hook = scene.flagella[f].hook_length
     return (
         "The point motor is the likely cause: its tether's reaction enters the fluid at the "
