@@ -190,3 +190,63 @@ def test_a_cell_body_carries_the_point_motors_reaction_and_keeps_both_free():
         (U, u_tracers),
     ):
         np.testing.assert_allclose(got, want, rtol=1e-5, atol=1e-6 * np.abs(want).max())
+
+
+def _spun_up(**motor):
+    """A 3 um coarse flagellum's model and state after 3 ms of Euler (the motor torque near
+    its steady value), the loads of that state in the model."""
+    from flagsim.config.build import build_scene_from, to_config
+
+    cfg = {**COARSE, "flagellum": {"filament": {"length": 2.94}}, "motor": motor}
+    model = Model(build_scene_from(to_config(cfg)))
+    dt = 3e-7 if motor.get("tether_reaction_on_fluid") is False else 1e-6  # its Euler limit
+    state, steps = model.initial_state(), round(3e-3 / dt)
+    for i in range(steps):
+        state = euler(model, state, i * dt, dt)
+    model.loads(state.X, state.D, steps * dt)
+    return model, state
+
+
+def _azimuthal(rows, part):
+    return next(r["azimuthal_um_s"] for r in rows if r["part"] == part)
+
+
+def test_the_point_motors_reaction_turns_a_neighbours_hook_the_other_way_as_a_rotlet():
+    """The point motor puts the tether's reaction into the fluid one node from its hook
+    (issue 10's first suspect): at a neighbour's hook, 1.2 um to the side, the reaction's
+    flow is the rotlet of minus the motor torque T, -T / (8 pi mu d^2) azimuthally (d >>
+    eps), and it outweighs what the turning rod drives there, so a neighbour's hook sits in
+    fluid turning against the filament's turn."""
+    from flagsim.analysis.flow import lateral_flow, motor_torque
+
+    model, state = _spun_up()
+    d, hook = 1.2, 0.06
+    rows = lateral_flow(model, state.X, d, [hook])
+    torque = motor_torque(model) * 1e-6  # pN nm -> g um^2 s^-2
+    rotlet = -torque / (8 * math.pi * model.scene.fluid.viscosity * (d**2 + hook**2))
+    assert torque > 0
+    assert _azimuthal(rows, "reaction") == pytest.approx(rotlet, rel=0.03)
+    assert _azimuthal(rows, "reaction") + _azimuthal(rows, "rest") < 0
+
+
+def test_a_cell_body_takes_the_counter_turn_off_the_hook_and_most_of_the_motor_torque():
+    """With the reaction on a cell body of 1 um (its rotlet spread over the body's blob, a
+    micrometre behind the motor) the motor needs about the anchored motor's torque, a
+    third or less of the point motor's, whose reaction counter-rotates the fluid at its own
+    hook; and at a neighbour's hook the reaction's counter-turn is a fifth of the point
+    motor's or less (at the paper's physics: -13.6 against -237 um/s, docs/modelling.md)."""
+    from flagsim.analysis.flow import lateral_flow, motor_torque
+
+    torque, turn = {}, {}
+    for name, motor in (
+        ("point", {}),
+        ("body", {"body_radius": 1.0}),
+        ("anchored", {"tether_reaction_on_fluid": False}),
+    ):
+        model, state = _spun_up(**motor)
+        rows = lateral_flow(model, state.X, 1.2, [0.06])
+        torque[name] = motor_torque(model)
+        turn[name] = _azimuthal(rows, "reaction")
+    assert torque["body"] == pytest.approx(torque["anchored"], rel=0.1)
+    assert torque["point"] > 3 * torque["body"]
+    assert turn["point"] < 5 * turn["body"] < 0 and turn["anchored"] == 0

@@ -475,48 +475,18 @@ def bench_flux_parts(run: str, state_path: str | None, radii: list[float]) -> li
 def bench_lateral_flow(
     run: str, state_path: str | None, radius: float, heights: list[float]
 ) -> tuple[dict, list[dict]]:
-    """The flow a run's first flagellum drives beside it: at 8 points on a circle of
-    ``radius`` (um) about its motor axis at each of ``heights`` (um up the axis from the
-    motor), the radial, azimuthal (positive with a CCW motor's turn) and axial velocity
-    (um/s, means over the 8), split into what the tether's reaction drives (the motor node's
-    load, or the cell body's; nothing with the anchored motor) and the rest of the loads.
-    With it, the rod's axial force on the fluid (pN, the reaction left out) and the motor
-    torque (pN nm): issue 10's measure of how a motor model acts on a neighbour's hook."""
-    from flagsim.hydro import rs_velocity
+    """The flow a run's first flagellum drives beside it at its checkpoint or a state
+    (:func:`flagsim.analysis.flow.lateral_flow`), with the rod's axial force on the fluid
+    (pN, the reaction left out) and the motor torque (pN nm): issue 10's measure of how a
+    motor model acts on a neighbour's hook."""
+    from flagsim.analysis.flow import lateral_flow, motor_torque, rod_axial_force
 
     model, X, t, _, _ = _loaded_state(run, state_path)
-    sc, motor = model.scene, model.scene.flagella[0].motor
-    axis = np.asarray(motor.axis, float) / np.linalg.norm(motor.axis)
-    e1 = np.cross(axis, [1.0, 0.0, 0.0] if abs(axis[0]) < 0.9 else [0.0, 1.0, 0.0])
-    e1 /= np.linalg.norm(e1)
-    e2 = np.cross(axis, e1)
-    phi = np.linspace(0.0, 2.0 * np.pi, 8, endpoint=False)
-    radial = np.cos(phi)[:, None] * e1 + np.sin(phi)[:, None] * e2
-    around = np.cross(axis, radial)
-    parts = model.load_parts()
-    rest = [sum(parts[k][i] for k in ("hook", "filament", "contact")) for i in (0, 1)]
-    split = {
-        "reaction": [(X, *parts["motor"], sc.eps), *model.sources(X)[1:]],
-        "rest": [(X, *rest, sc.eps)],
-    }
-    rows = []
-    for h in heights:
-        points = np.asarray(motor.position) + h * axis + radius * radial
-        for name, sources in split.items():
-            u = sum(rs_velocity(points, *src, sc.fluid.viscosity) for src in sources)
-            rows.append(
-                {
-                    "height_um": h,
-                    "part": name,
-                    "radial_um_s": float(np.mean((u * radial).sum(1))),
-                    "azimuthal_um_s": float(np.mean((u * around).sum(1))),
-                    "axial_um_s": float(np.mean(u @ axis)),
-                }
-            )
+    rows = lateral_flow(model, X, radius, heights)
     summary = {
         "t_s": t,
-        "rod_axial_force_pN": float(rest[0][: sc.offsets[1]].sum(0) @ axis * 1e3),
-        "motor_torque_pN_nm": float(sc.a[0, 2] * (model.omega0[0, 2] - model.omega[0, 2]) * 1e6),
+        "rod_axial_force_pN": rod_axial_force(model),
+        "motor_torque_pN_nm": motor_torque(model),
     }
     return summary, rows
 

@@ -1,0 +1,62 @@
+"""The flow a flagellum's loads drive beside it, split by what applies them: how a motor
+model acts on a neighbour's hook (issue 10; docs/modelling.md, "Motor node")."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from flagsim.dynamics.rhs import Model
+from flagsim.hydro import rs_velocity
+
+
+def lateral_flow(model: Model, X: np.ndarray, radius: float, heights: list[float]) -> list[dict]:
+    """The flow beside the first flagellum at 8 points on a circle of ``radius`` (um) about
+    its motor axis at each of ``heights`` (um up the axis from the motor): the radial,
+    azimuthal (positive with a CCW motor's turn) and axial velocity (um/s, means over the 8),
+    split into what the tether's reaction drives ("reaction": the motor node's load, or the
+    cell body's; nothing with the anchored motor) and the rest of the loads ("rest").
+    ``model`` holds the loads of positions X (after :meth:`Model.loads`)."""
+    sc, motor = model.scene, model.scene.flagella[0].motor
+    axis = np.asarray(motor.axis, float) / np.linalg.norm(motor.axis)
+    e1 = np.cross(axis, [1.0, 0.0, 0.0] if abs(axis[0]) < 0.9 else [0.0, 1.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(axis, e1)
+    phi = np.linspace(0.0, 2.0 * np.pi, 8, endpoint=False)
+    radial = np.cos(phi)[:, None] * e1 + np.sin(phi)[:, None] * e2
+    around = np.cross(axis, radial)
+    parts = model.load_parts()
+    rest = [sum(parts[k][i] for k in ("hook", "filament", "contact")) for i in (0, 1)]
+    split = {
+        "reaction": [(X, *parts["motor"], sc.eps), *model.sources(X)[1:]],
+        "rest": [(X, *rest, sc.eps)],
+    }
+    rows = []
+    for h in heights:
+        points = np.asarray(motor.position) + h * axis + radius * radial
+        for name, sources in split.items():
+            u = sum(rs_velocity(points, *src, sc.fluid.viscosity) for src in sources)
+            rows.append(
+                {
+                    "height_um": h,
+                    "part": name,
+                    "radial_um_s": float(np.mean((u * radial).sum(1))),
+                    "azimuthal_um_s": float(np.mean((u * around).sum(1))),
+                    "axial_um_s": float(np.mean(u @ axis)),
+                }
+            )
+    return rows
+
+
+def rod_axial_force(model: Model) -> float:
+    """The first flagellum's axial force on the fluid (pN), the tether's reaction left out."""
+    sc, motor = model.scene, model.scene.flagella[0].motor
+    axis = np.asarray(motor.axis, float) / np.linalg.norm(motor.axis)
+    parts = model.load_parts()
+    g = sum(parts[k][0] for k in ("hook", "filament", "contact"))
+    return float(g[: sc.offsets[1]].sum(0) @ axis * 1e3)
+
+
+def motor_torque(model: Model) -> float:
+    """The first motor's twisting moment in its first segment (pN nm)."""
+    sc = model.scene
+    return float(sc.a[0, 2] * (model.omega0[0, 2] - model.omega[0, 2]) * 1e6)
