@@ -87,7 +87,8 @@ def main(argv: list[str] | None = None) -> None:
 
 def footer(ds: xr.Dataset) -> str:
     """When the flagella first met and when the bundle was complete (the definitions of
-    flagsim.analysis.metrics), the mean flux before and after, and how the run ended."""
+    flagsim.analysis.metrics), the mean flux before and after, the motors' torques once
+    bundled, and how the run ended."""
     row, t, flux = summary(ds), ds.time.values, ds.flux.values
     status = f"run complete: {ds.attrs.get('complete')}, stop: {ds.attrs.get('stop_reason', '')}"
     if "bundle_complete_s" not in row:  # one flagellum: nothing to bundle
@@ -105,6 +106,13 @@ def footer(ds: xr.Dataset) -> str:
         f"mean flux before the first meeting (t = 0 left out) {_mean(flux[before])}; from "
         f"completion on {_mean(flux[after])} ({after.sum()} frames)",
     ]
+    if "motor_torque" in ds and after.any():  # the motors' work: flux per power over n
+        torque = 1e6 * ds.motor_torque.values[after].mean(axis=0)  # g um^2/s^2 -> pN nm
+        lines.append(
+            "motor torque from completion on, per flagellum: "
+            + ", ".join(f"{x:.0f}" for x in torque)
+            + f" pN nm (together {torque.sum():.0f})"
+        )
     if bad.any():
         lines.append(
             f"left out of those means, {bad.sum()} frames whose contact force jumps over 4x "

@@ -139,8 +139,8 @@ def test_the_bundling_table_gives_fig14s_tip_distances_to_the_central_flagellum(
 
 def test_the_bundling_footer_reads_first_meeting_and_completion_off_the_tips():
     """Three frames of Fig. 12's layout made up: apart, then two flagella 0.1 um apart (met),
-    then every tip within 0.1 um (complete): the footer gives those times and the flux from
-    completion on."""
+    then every tip within 0.1 um (complete): the footer gives those times, and the flux and
+    each motor's torque from completion on."""
 
     import xarray as xr
 
@@ -154,12 +154,19 @@ def test_the_bundling_footer_reads_first_meeting_and_completion_off_the_tips():
     X[2, 1:] = X[2, :1] + [0.1, 0.0, 0.0]
     tip[1, 1] = tip[1, 0] + [0.1, 0.0, 0.0]
     tip[2, 1:] = tip[2, :1] + [0.1, 0.0, 0.0]
-    ds = ds.assign(X=(ds.X.dims, X), tip=(ds.tip.dims, tip), flux=("time", [0.0, 5.0, 7.0]))
+    torque = np.array([[9.0] * 4, [9.0] * 4, [1e-3, 2e-3, 3e-3, 4e-3]])  # g um^2/s^2
+    ds = ds.assign(
+        X=(ds.X.dims, X),
+        tip=(ds.tip.dims, tip),
+        flux=("time", [0.0, 5.0, 7.0]),
+        motor_torque=(ds.motor_torque.dims, torque),
+    )
     bundling = _experiment("bundling")
     text = bundling.footer(ds)
     assert "0.2 um): 0.100 s" in text and "0.5 um): 0.200 s" in text
     assert "before the first meeting (t = 0 left out) -" in text
     assert "from completion on 7.00 um^3/s (1 frames)" in text
+    assert "per flagellum: 1000, 2000, 3000, 4000 pN nm (together 10000)" in text
 
 
 def test_the_bundling_table_of_one_flagellum_has_no_pairs_and_no_traceback(tmp_path):
