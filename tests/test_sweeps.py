@@ -132,3 +132,21 @@ def test_fig11_prints_the_steady_tip_distance_over_2phi_and_the_hook_modulus(tmp
         "| 10 | 5.1 | 5.01 |",
         "| 20 | 10.1 | 10.01 |",
     ]
+
+
+def test_a_sweep_with_a_job_that_wrote_no_frame_yet_is_still_collected(tmp_path):
+    """A sweep stopped while a job had just started (its result.h5 has no frame yet): the
+    table has the finished job's row and, for the other, no numbers and why, not a
+    traceback."""
+    import flagsim
+
+    cfg = {"t_end": 2e-5, "output": {"every": 1e-5}, "discretization": {"ds": 0.1}}
+    ds = flagsim.simulate({**cfg, "solver": {"integrator": "euler", "dt": 1e-6}})
+    for job, frames in (("0", ds), ("1", ds.isel(time=slice(0, 0)))):
+        (tmp_path / job).mkdir()
+        frames.to_netcdf(tmp_path / job / "result.h5", engine="h5netcdf")
+    collect([str(tmp_path)])
+    table = pd.read_csv(tmp_path / "summary.csv", keep_default_na=False)
+    assert table.stop_reason.tolist() == ["", "no frames written"]
+    assert table.complete.tolist() == [1, 0]
+    assert float(table.t_end_s[0]) == pytest.approx(2e-5) and table.t_end_s[1] == ""

@@ -110,8 +110,11 @@ def first_time(t: np.ndarray, flag: np.ndarray) -> float:
 
 def summary(ds: xr.Dataset, meet: float = MEET_UM, bundle: float = BUNDLE_UM) -> dict:
     """Metrics of one run: steady flux and energies, axis tilt, bundle onset and completion,
-    tips."""
+    tips.  A result without frames (a job killed before its first) says so, and nothing
+    else."""
     t = ds.time.values
+    if not t.size:
+        return {"t_end_s": float("nan"), "complete": 0, "stop_reason": "no frames written"}
     late = t >= 0.5 * t[-1]  # "steady": the second half of the run
     tail = t >= 0.8 * t[-1]
     tips = tip_distances(ds)
