@@ -16,8 +16,7 @@ def lateral_flow(model: Model, X: np.ndarray, radius: float, heights: list[float
     split into what the tether's reaction drives ("reaction": the motor node's load, or the
     cell body's; nothing with the anchored motor) and the rest of the loads ("rest").
     ``model`` holds the loads of positions X (after :meth:`Model.loads`)."""
-    sc, motor = model.scene, model.scene.flagella[0].motor
-    axis = np.asarray(motor.axis, float) / np.linalg.norm(motor.axis)
+    sc, motor, axis = model.scene, model.scene.flagella[0].motor, _axis(model)
     e1 = np.cross(axis, [1.0, 0.0, 0.0] if abs(axis[0]) < 0.9 else [0.0, 1.0, 0.0])
     e1 /= np.linalg.norm(e1)
     e2 = np.cross(axis, e1)
@@ -25,10 +24,9 @@ def lateral_flow(model: Model, X: np.ndarray, radius: float, heights: list[float
     radial = np.cos(phi)[:, None] * e1 + np.sin(phi)[:, None] * e2
     around = np.cross(axis, radial)
     parts = model.load_parts()
-    rest = [sum(parts[k][i] for k in ("hook", "filament", "contact")) for i in (0, 1)]
     split = {
         "reaction": [(X, *parts["motor"], sc.eps), *model.sources(X)[1:]],
-        "rest": [(X, *rest, sc.eps)],
+        "rest": [(X, *_rest(parts), sc.eps)],
     }
     rows = []
     for h in heights:
@@ -49,14 +47,23 @@ def lateral_flow(model: Model, X: np.ndarray, radius: float, heights: list[float
 
 def rod_axial_force(model: Model) -> float:
     """The first flagellum's axial force on the fluid (pN), the tether's reaction left out."""
-    sc, motor = model.scene, model.scene.flagella[0].motor
-    axis = np.asarray(motor.axis, float) / np.linalg.norm(motor.axis)
-    parts = model.load_parts()
-    g = sum(parts[k][0] for k in ("hook", "filament", "contact"))
-    return float(g[: sc.offsets[1]].sum(0) @ axis * 1e3)
+    g, _ = _rest(model.load_parts())
+    return float(g[: model.scene.offsets[1]].sum(0) @ _axis(model) * 1e3)
 
 
 def motor_torque(model: Model) -> float:
     """The first motor's twisting moment in its first segment (pN nm)."""
     sc = model.scene
     return float(sc.a[0, 2] * (model.omega0[0, 2] - model.omega[0, 2]) * 1e6)
+
+
+def _axis(model: Model) -> np.ndarray:
+    """The first motor's unit axis."""
+    axis = np.asarray(model.scene.flagella[0].motor.axis, float)
+    return axis / np.linalg.norm(axis)
+
+
+def _rest(parts: dict) -> tuple[np.ndarray, np.ndarray]:
+    """Force and torque of every load but the tether's reaction (hook, filament, contact)."""
+    g, m = (sum(parts[k][i] for k in ("hook", "filament", "contact")) for i in (0, 1))
+    return g, m
