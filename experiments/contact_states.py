@@ -1,7 +1,7 @@
 """States just before first contact, at `resolution=quick`, for the test that runs every
 multi-flagella experiment through its first contact (issue 11, item 1).
 
-    python experiments/contact_states.py            # all (about 10 min on 2 cores)
+    python experiments/contact_states.py            # all (about 8 min on 2 cores)
     python experiments/contact_states.py fig11      # one
 
 Each experiment (one point of a sweep) runs as a `flagsim` job in results/contact_states/
@@ -24,17 +24,19 @@ import xarray as xr
 
 ROOT = Path(__file__).resolve().parents[1]
 EXPERIMENTS = {  # name: (overrides, limit s)
-    "fig8": (["experiment=fig8"], 0.2),
+    "fig8": (["experiment=fig8"], 0.3),
     "fig10": (
         ["experiment=fig10", "flagellum.hook.length=0.06", "flagellum.hook.bend_ratio=0.1"],
-        0.2,
+        0.3,
     ),
     # the sweep's corner most likely to touch: the smallest angle, the softest hook
     "fig11": (
         ["experiment=fig11", "scene.half_angle=5", "flagellum.hook.bend_ratio=0.0125"],
-        0.3,
+        0.4,
     ),
-    "fig12": (["experiment=fig12"], 0.2),
+    # with the cell body (the experiments' default since session 14) the flagella first
+    # touch later than with the point motor (Fig. 12 at quick: 0.215 s against 0.11 s)
+    "fig12": (["experiment=fig12"], 0.4),
 }
 COMMON = ["resolution=quick", "tracers.count=0", "output.triads=true", "output.every=1e-3"]
 
@@ -71,10 +73,12 @@ def contact_state(name: str, out: Path, lead: float = 3e-3) -> Path | None:
 
 def main(argv: list[str] | None = None) -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("names", nargs="*", choices=list(EXPERIMENTS), default=list(EXPERIMENTS))
+    p.add_argument("names", nargs="*", help=f"any of {', '.join(EXPERIMENTS)} (default: all)")
     p.add_argument("--out", type=Path, default=Path("results/contact_states"))
     args = p.parse_args(argv)
-    for name in args.names:
+    if unknown := sorted(set(args.names) - set(EXPERIMENTS)):
+        p.error(f"no experiment {', '.join(unknown)}; choose from {', '.join(EXPERIMENTS)}")
+    for name in args.names or EXPERIMENTS:
         contact_state(name, args.out)
 
 

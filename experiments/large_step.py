@@ -26,7 +26,8 @@ import numpy as np
 import xarray as xr
 
 CASES = {
-    "fig8": ["experiment=fig8", "t_end=0.04", "tracers.count=0"],
+    # the paper's scheme has the point motor (the experiment's default is a cell body)
+    "fig8": ["experiment=fig8", "motor.body_radius=0", "t_end=0.04", "tracers.count=0"],
     "fig5": ["experiment=fig5", "t_end=0.1", "tracers.count=0"],
 }
 RUNS = {  # name: overrides; the first is the reference

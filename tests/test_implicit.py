@@ -9,7 +9,7 @@ import pytest
 import flagsim
 from flagsim.analysis.metrics import frame_strains
 from flagsim.config.build import ConfigError, build_scene_from, to_config
-from flagsim.dynamics.implicit import LinearlyImplicit, new_pairs, node_blocks
+from flagsim.dynamics.implicit import ContactTerms, LinearlyImplicit, new_pairs, node_blocks
 from flagsim.dynamics.rhs import Model, State
 from flagsim.dynamics.stability import euler_limit
 from flagsim.dynamics.steppers import STEPPERS, BlowupError
@@ -365,6 +365,32 @@ def test_a_contact_after_the_factorization_is_added_exactly_by_a_low_rank_update
     np.testing.assert_allclose(got, expected, rtol=0, atol=1e-9 * np.abs(expected).max())
 
 
+def test_contact_terms_added_in_batches_solve_the_updated_matrix():
+    """Terms U V^T taken in three batches (as contacts come over the substeps after a
+    factorization), each V row a force on two nodes: A^-1 b corrected by them is the dense
+    solve of A + U V^T, whose C = I + V^T Z grows by its new rows and columns only."""
+    rng = np.random.default_rng(3)
+    n = 60  # 10 nodes
+    A = np.eye(n) + 0.1 * rng.standard_normal((n, n))
+    terms = ContactTerms(n, cap=7)
+    U_all, V_all = np.zeros((n, 0)), np.zeros((0, n))
+    for k in (3, 1, 3):
+        nodes = rng.integers(0, 10, (k, 2))
+        dof = np.concatenate([6 * nodes[:, :1] + np.arange(3), 6 * nodes[:, 1:] + np.arange(3)], 1)
+        val = rng.standard_normal((k, 6))
+        U = rng.standard_normal((n, k))
+        terms.add(dof, val, np.linalg.solve(A, U))
+        V = np.zeros((k, n))
+        for q in range(k):
+            np.add.at(V[q], dof[q], val[q])
+        U_all, V_all = np.hstack([U_all, U]), np.vstack([V_all, V])
+        b = rng.standard_normal(n)
+        x = np.linalg.solve(A, b)
+        terms.correct(x)
+        np.testing.assert_allclose(x, np.linalg.solve(A + U_all @ V_all, b), atol=1e-10)
+    assert terms.terms == 7
+
+
 def _cluster_matrix(model, state, h, block, merge, precision="float64"):
     """The implicit matrix of ``state`` in clusters (no contact stiffness), as the stepper
     assembles it: (blocks, offset, coupling, members, cstart)."""
@@ -382,7 +408,7 @@ def _cluster_matrix(model, state, h, block, merge, precision="float64"):
         state.X, members, cstart, sc.owner, model.load_jacobian(state), none, none[:0],
         np.zeros((0, 6, 6)), stepper._slip, stepper._held, h, model.source_table(state.X),
         sc.fluid.viscosity,
-        offset, blocks,
+        offset, blocks, np.empty(int(np.diff(cstart).max()) ** 2 * 36),
     )  # fmt: skip
     return blocks, offset, coupling, members, cstart, stepper
 

@@ -200,6 +200,42 @@ class ClusterLU:
         return y.reshape(b.shape)
 
 
+class ContactTerms:
+    """Contact terms U V^T added to a factored A since its factorization, taken by the
+    Woodbury identity: (A + U V^T)^-1 b = x - Z C^-1 V^T x, x = A^-1 b, Z = A^-1 U, C = I + V^T
+    Z.  A term's row of V^T is a unit force on at most two nodes, so it is kept as six (dof,
+    value) pairs; Z fills a buffer of ``cap`` columns and C gains only its new rows and
+    columns: a term costs O(terms) a substep once solved (dense rows, O(terms x 6N) each,
+    were 8 % of the wall of Fig. 8's tight bundle)."""
+
+    def __init__(self, n_dofs: int, cap: int):
+        self.terms = 0
+        self._dof = np.zeros((cap, 6), dtype=np.int64)
+        self._val = np.zeros((cap, 6))
+        self._Z = np.empty((n_dofs, cap))
+        self._C = np.eye(cap)
+        self._C_inv = np.zeros((0, 0))
+
+    def add(self, dof: np.ndarray, val: np.ndarray, Z: np.ndarray) -> None:
+        """Take terms with V rows (dof, val) (k, 6) and solved columns Z = A^-1 U (6N, k)."""
+        m, n = self.terms, self.terms + dof.shape[0]
+        self._dof[m:n], self._val[m:n], self._Z[:, m:n] = dof, val, Z
+        self._C[m:n, :n] += self._v_times(m, n, self._Z[:, :n])
+        self._C[:m, m:n] += self._v_times(0, m, Z)
+        self.terms = n
+        self._C_inv = np.linalg.inv(self._C[:n, :n])
+
+    def _v_times(self, lo: int, hi: int, Z: np.ndarray) -> np.ndarray:
+        """Rows lo:hi of V^T times Z."""
+        return np.einsum("qe,qec->qc", self._val[lo:hi], Z[self._dof[lo:hi]])
+
+    def correct(self, x: np.ndarray) -> None:
+        """x <- x - Z C^-1 V^T x, in place."""
+        n = self.terms
+        w = (self._val[:n] * x[self._dof[:n]]).sum(axis=1)
+        x -= self._Z[:, :n] @ (self._C_inv @ w)
+
+
 def _factor_dense(flat: np.ndarray, q: int) -> np.ndarray:
     """LAPACK's LU of the square block ``flat`` (column-major), in place; its pivots
     (0-based)."""
@@ -278,6 +314,7 @@ class LinearlyImplicit:
         self.factorizations = 0
         self._lu = None
         self._scene = None
+        self._buffers = {}  # arrays reused by each factorization (_scratch)
 
     def _prepare(self, model: Model) -> None:
         sc = model.scene
@@ -296,7 +333,8 @@ class LinearlyImplicit:
         xstart, xcol, xblock = _contact_cross_blocks(model, state.X, cluster)
         sizes = 6 * np.diff(cstart)
         offset = np.concatenate([[0], np.cumsum(sizes**2)]).astype(np.int64)
-        blocks = np.zeros(offset[-1], dtype=model.precision)
+        blocks = self._scratch("blocks", offset[-1], model.precision)
+        work = self._scratch("work", sizes.max(initial=0) ** 2, np.float64)
         coupling = cluster_blocks(
             state.X,
             members,
@@ -313,6 +351,7 @@ class LinearlyImplicit:
             sc.fluid.viscosity,
             offset,
             blocks,
+            work,
         )
         self.factorizations += 1
         self._h_factored = h
@@ -327,6 +366,15 @@ class LinearlyImplicit:
             self._lu = ClusterLU(blocks, offset, *coupling, members, cstart)
         except np.linalg.LinAlgError:  # exactly singular: a failed step
             self._lu = None
+
+    def _scratch(self, name: str, size: int, dtype) -> np.ndarray:
+        """A reused array of ``size`` entries: a fresh array of tens of MB pays its page
+        faults on first touch, each factorization (Fig. 8's bundle: 75 MB of cluster blocks
+        and as much of scratch)."""
+        buf = self._buffers.get(name)
+        if buf is None or buf.size < size or buf.dtype != dtype:
+            buf = self._buffers[name] = np.empty(size, dtype=dtype)
+        return buf[:size]
 
     def _stale(self, state: State, h: float, scheduled: bool) -> bool:
         """Whether to refactor: on schedule, when h changes, or once a triad has turned by
@@ -367,7 +415,7 @@ class LinearlyImplicit:
             [np.stack(p, 1) for p in ((e[same], -e[same]), (e[apart], zero), (e[apart], zero))]
         )
         ks = np.concatenate([k[same], k[apart], k[apart]])
-        old = 0 if self._update is None else self._update[0].shape[0]
+        old = 0 if self._update is None else self._update.terms
         if old + ks.size > self.max_update:
             self._factor(model, state, h)
             return
@@ -375,25 +423,18 @@ class LinearlyImplicit:
         self._pairs_factored = np.union1d(self._pairs_factored, _pair_keys(new, sc.n_nodes))
         if not ks.size:
             return
-        V = np.zeros((ks.size, sc.n_nodes, 6))
+        dof = np.zeros((ks.size, 6), dtype=np.int64)  # each term's row of V, sparse
+        val = np.zeros((ks.size, 6))
         for p in range(2):
             on = nodes[:, p] >= 0
-            V[np.flatnonzero(on), nodes[on, p], :3] = dirs[on, p]
-        V = V.reshape(ks.size, -1)
+            dof[on, 3 * p : 3 * p + 3] = 6 * nodes[on, p, None] + np.arange(3)
+            val[on, 3 * p : 3 * p + 3] = dirs[on, p]
         U = np.zeros((6 * sc.n_nodes, ks.size))
         contact_columns(
             state.X, members, cstart, cluster, self._held, self._slip, nodes, dirs, h * ks,
             model.source_table(state.X), sc.fluid.viscosity, U,
         )  # fmt: skip
-        self._pending = (V, U)  # solved with the substep's right-hand side (_solve)
-
-    def _take(self, V: np.ndarray, Z: np.ndarray) -> None:
-        """Add terms with rows V (m, 6N) and solved columns Z = A^-1 U (6N, m) to the
-        Woodbury update."""
-        if self._update is not None:
-            V = np.vstack([self._update[0], V])
-            Z = np.hstack([self._update[1], Z])
-        self._update = (V, Z, np.linalg.inv(np.eye(V.shape[0]) + V @ Z))
+        self._pending = (dof, val, U)  # solved with the substep's right-hand side (_solve)
 
     def _apply_inverse(self, D: np.ndarray, ref: np.ndarray, b: np.ndarray) -> np.ndarray:
         """(R (I - h M_c J)_factored^-1 R^T) b for b (6N,) or (6N, k), R each node's turn
@@ -430,15 +471,16 @@ class LinearlyImplicit:
         # new contacts' columns in the same solve: the factors are read once for all
         b = rhs.reshape(-1, 1)
         if self._pending is not None:
-            b = np.hstack([b, self._pending[1]])
+            b = np.hstack([b, self._pending[2]])
         y = self._apply_inverse(state.D, ref, b)
         x = y[:, 0]
         if self._pending is not None:
-            self._take(self._pending[0], y[:, 1:])
+            if self._update is None:
+                self._update = ContactTerms(x.size, self.max_update)
+            self._update.add(*self._pending[:2], y[:, 1:])
             self._pending = None
-        if self._update is not None:  # Woodbury: (A + U V^T)^-1 = A^-1 - Z C^-1 V^T A^-1
-            V, Z, C_inv = self._update
-            x -= Z @ (C_inv @ (V @ x))
+        if self._update is not None:
+            self._update.correct(x)
         dq = x.reshape(-1, 6)
         return (dq if self._acceptable(dq, model) else None), U
 

@@ -62,7 +62,7 @@ def _column_nodes(members, lo, hi, n, owner, xstart, xcol, seen):  # pragma: no 
 
 @nb.njit(parallel=True, **_JIT)
 def cluster_blocks(
-    X, members, cstart, owner, J, xstart, xcol, xblock, slip, held, h, src, mu, offset, blocks
+    X, members, cstart, owner, J, xstart, xcol, xblock, slip, held, h, src, mu, offset, blocks, work
 ):  # pragma: no cover - compiled
     """A = I - h M_c J by cluster: each cluster's diagonal block dense, what couples them COO.
 
@@ -74,8 +74,16 @@ def cluster_blocks(
     rows of ``held`` nodes are the identity (their increment is prescribed); ``src`` where
     each node's load enters the fluid (:func:`source_mobility`).  Returns the
     entries whose row and column lie in different clusters (the rod's elastic coupling
-    across a cluster's ends) as rows, cols, vals (float64).  M_c is summed pair by pair as
-    it is used, never stored.
+    across a cluster's ends) as rows, cols, vals (float64).  ``work``: float64 scratch of
+    at least (6 x the largest cluster's nodes)^2 (kept by the caller: a fresh 75 MB array
+    costs its page faults, a third of this function's wall).
+
+    Column by column: the cluster's M_c is written first, column-major (held rows zero), so
+    that a column of M_c J is a few vector updates by columns of M_c (a column node meets
+    J through at most three rod neighbours and its contact pairs) and is written to the
+    block contiguously; row by row, each entry of M_c met three blocks of J through short
+    loops and the block was written with a stride of its size (3x the wall in Fig. 8's
+    tight bundle).
     """
     n = X.shape[0]
     nq = cstart.size - 1
@@ -85,73 +93,120 @@ def cluster_blocks(
         for a in range(cstart[q], cstart[q + 1]):
             cluster[members[a]] = q
             place[members[a]] = a - cstart[q]
+    # the contact extras by column node: entry x of row node xrow[x], column xcol[x]
+    xrow = np.empty(xcol.size, dtype=np.int64)
+    for k in range(n):
+        xrow[xstart[k] : xstart[k + 1]] = k
+    by_col = np.argsort(xcol, kind="mergesort")
+    ystart = np.searchsorted(xcol[by_col], np.arange(n + 1))
     seen = np.zeros(n, dtype=np.bool_)
-    cols_of = []
-    coo = np.zeros(n + 1, dtype=np.int64)  # each row node's first coupling entry
+    outside_of = []
+    coo = np.zeros(nq + 1, dtype=np.int64)  # each cluster's first coupling entry
+    free = np.zeros(nq, dtype=np.int64)  # its rows not held
+    biggest = 0
     for q in range(nq):
         cols = _column_nodes(members, cstart[q], cstart[q + 1], n, owner, xstart, xcol, seen)
-        cols_of.append(cols)
-        outside = 0
-        for j in cols:
-            if cluster[j] != q:
-                outside += 1
+        outside = cols[cluster[cols] != q]
+        outside_of.append(outside)
         for a in range(cstart[q], cstart[q + 1]):
-            i = members[a]
-            coo[i + 1] = 0 if held[i] else 36 * outside
-    coo = np.cumsum(coo)
+            free[q] += not held[members[a]]
+        coo[q + 1] = coo[q] + 36 * free[q] * outside.size
+        biggest = max(biggest, cstart[q + 1] - cstart[q])
     rows = np.empty(coo[-1], dtype=np.int64)
     cols_out = np.empty(coo[-1], dtype=np.int64)
     vals = np.empty(coo[-1])
+    M = work[: (6 * biggest) ** 2]  # one cluster's M_c, column-major
     for q in range(nq):
         lo, nc = cstart[q], cstart[q + 1] - cstart[q]
-        cols = cols_of[q]
-        where = np.full(n, -1, dtype=np.int64)  # small scenes: cheap next to the products
-        where[cols] = np.arange(cols.size)
-        size, base = 6 * nc, offset[q]
-        for a in nb.prange(nc):
-            i = members[lo + a]
-            if held[i]:
-                for r in range(6):
-                    blocks[base + (6 * a + r) * size + 6 * a + r] = 1.0
-                continue
+        size, base, outside = 6 * nc, offset[q], outside_of[q]
+        for b in nb.prange(nc):
+            k = members[lo + b]
             P = np.empty((6, 6))
-            row = np.zeros((6, 6 * cols.size))  # -h (M J) for this node's six rows
-            for b in range(nc):
-                k = members[lo + b]
-                source_mobility(X[i, 0], X[i, 1], X[i, 2], k, src, mu, P)
-                if b == a:
-                    for r in range(3):
-                        P[r, r] += slip[i]
-                for c in range(3 + xstart[k + 1] - xstart[k]):
-                    if c < 3:
-                        j = k + c - 1
-                        if not (0 <= j < n and owner[j] == owner[k]):
-                            continue
-                        blk = J[k, c]
-                    else:
-                        j = xcol[xstart[k] + c - 3]
-                        blk = xblock[xstart[k] + c - 3]
-                    col0 = 6 * where[j]
+            for a in range(nc):
+                i = members[lo + a]
+                if held[i]:
+                    P[:] = 0.0
+                else:
+                    source_mobility(X[i, 0], X[i, 1], X[i, 2], k, src, mu, P)
+                    if a == b:
+                        for r in range(3):
+                            P[r, r] += slip[i]
+                for s in range(6):
+                    col = (6 * b + s) * size + 6 * a
                     for r in range(6):
+                        M[col + r] = P[r, s]
+        # the columns of nodes inside the cluster, _TILE_NODES at a time: a node meets J
+        # through at most its two rod neighbours, which lie next to it in M_c (a cluster's
+        # nodes are sorted), so a tile's columns are one small matrix product
+        for p in range(0, nc, _TILE_NODES):
+            p1 = min(p + _TILE_NODES, nc)
+            k0 = p - 1 if p > 0 and _linked(members, lo + p - 1, owner) else p
+            k1 = p1 + 1 if p1 < nc and _linked(members, lo + p1, owner) else p1
+            JT = np.zeros((6 * (p1 - p), 6 * (k1 - k0)))  # -h J^T: tile nodes x their sources
+            for jj in range(p1 - p):
+                j = members[lo + p + jj]
+                for kk in range(k1 - k0):
+                    k = members[lo + k0 + kk]
+                    if abs(k - j) <= 1 and owner[k] == owner[j]:
+                        blk = J[k, j - k + 1]
                         for t in range(6):
-                            mrt = -h * P[r, t]
-                            for s in range(6):
-                                row[r, col0 + s] += mrt * blk[t, s]
-            for r in range(6):
-                row[r, 6 * where[i] + r] += 1.0
-            e = coo[i]
-            for cj in range(cols.size):
-                j = cols[cj]
-                inside = cluster[j] == q
+                            for s_ in range(6):
+                                JT[6 * jj + t, 6 * kk + s_] = -h * blk[s_, t]
+            Mt = M[6 * k0 * size : 6 * k1 * size].reshape((6 * (k1 - k0), size))
+            cols = np.dot(JT, Mt)  # row 6 jj + t: column (node p + jj, t) of A
+            for jj in range(p1 - p):
+                j = members[lo + p + jj]
+                for y in range(ystart[j], ystart[j + 1]):  # contact pairs in the cluster
+                    x = by_col[y]
+                    if cluster[xrow[x]] == q:
+                        _add_columns(
+                            M, size, place[xrow[x]], xblock[x], h, cols[6 * jj : 6 * jj + 6]
+                        )
                 for t in range(6):
-                    for r in range(6):
-                        v = row[r, 6 * cj + t]
-                        if inside:
-                            blocks[base + (6 * place[j] + t) * size + 6 * a + r] = v
-                        else:
-                            rows[e], cols_out[e], vals[e] = 6 * i + r, 6 * j + t, v
-                            e += 1
+                    cols[6 * jj + t, 6 * (p + jj) + t] += 1.0
+            at = base + 6 * p * size
+            blocks[at : at + cols.size] = cols.ravel()
+        # the columns of rod neighbours outside it, into the coupling entries
+        for c in nb.prange(outside.size):
+            j = outside[c]
+            col = np.zeros((6, size))
+            for d in range(-1, 2):  # k = j + d, whose J[k, 1 - d] reaches j
+                k = j + d
+                if 0 <= k < n and owner[k] == owner[j] and cluster[k] == q:
+                    _add_columns(M, size, place[k], J[k, 1 - d], h, col)
+            e = coo[q] + 36 * free[q] * c
+            for a in range(nc):
+                i = members[lo + a]
+                if held[i]:
+                    continue
+                for r in range(6):
+                    for t in range(6):
+                        rows[e], cols_out[e], vals[e] = 6 * i + r, 6 * j + t, col[t, 6 * a + r]
+                        e += 1
     return rows, cols_out, vals
+
+
+_TILE_NODES = 8  # column nodes a product in cluster_blocks makes together
+
+
+@nb.njit(**_JIT)
+def _linked(members, a, owner):  # pragma: no cover - compiled
+    """Whether members[a] and members[a + 1] are neighbours on one rod."""
+    return members[a + 1] == members[a] + 1 and owner[members[a]] == owner[members[a + 1]]
+
+
+@nb.njit(**_JIT)
+def _add_columns(M, size, pk, blk, h, col):  # pragma: no cover - compiled
+    """col[t] -= h sum_s M[:, 6 pk + s] blk[s, t]: node k's load Jacobian block ``blk`` (6,
+    6) times the cluster's M_c (column-major, ``size`` rows) into six columns of A."""
+    for t in range(6):
+        out = col[t]
+        for s in range(6):
+            coef = -h * blk[s, t]
+            if coef != 0.0:
+                m = M[(6 * pk + s) * size : (6 * pk + s + 1) * size]
+                for r in range(size):
+                    out[r] += coef * m[r]
 
 
 @nb.njit(**_JIT)
