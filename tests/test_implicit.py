@@ -430,15 +430,17 @@ def _as_sparse(blocks, offset, coupling, members, cstart):
     )
 
 
-def test_the_cluster_blocks_are_the_implicit_matrix():
-    """Two rods 0.3 um apart in blocks of 8 merged across rods: the dense blocks and the
+@pytest.mark.parametrize("block", [8, 9])
+def test_the_cluster_blocks_are_the_implicit_matrix(block):
+    """Two rods 0.3 um apart in blocks merged across rods: the dense blocks and the
     coupling between clusters make I - h M_c J, with M_c the regularized mobility (slip on
     the diagonal) of node pairs in one cluster, zero between clusters, and motor rows the
-    identity; built here from the pair mobility and the load Jacobian directly."""
+    identity; built here from the pair mobility and the load Jacobian directly.  Blocks of 9
+    end a run of one rod's nodes next to the assembly's tiles of 8 column nodes."""
     model = _model({**SHORT, "scene": {"layout": "parallel", "separation": 0.3}})
     sc, state, h = model.scene, model.initial_state(), 2e-5
     model.rates(state, 0.0)
-    blocks, offset, coupling, members, cstart, stepper = _cluster_matrix(model, state, h, 8, 4)
+    blocks, offset, coupling, members, cstart, stepper = _cluster_matrix(model, state, h, block, 4)
     assert (np.diff(cstart) > 8).any() and coupling[0].size > 0  # merged, and coupled
     n = sc.n_nodes
     cluster = np.empty(n, dtype=np.int64)

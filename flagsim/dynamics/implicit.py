@@ -206,7 +206,7 @@ class ContactTerms:
     Z.  A term's row of V^T is a unit force on at most two nodes, so it is kept as six (dof,
     value) pairs; Z fills a buffer of ``cap`` columns and C gains only its new rows and
     columns: a term costs O(terms) a substep once solved (dense rows, O(terms x 6N) each,
-    were 8 % of the wall of Fig. 8's tight bundle)."""
+    were ~6 % of the wall of Fig. 8's tight bundle)."""
 
     def __init__(self, n_dofs: int, cap: int):
         self.terms = 0

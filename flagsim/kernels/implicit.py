@@ -75,15 +75,16 @@ def cluster_blocks(
     each node's load enters the fluid (:func:`source_mobility`).  Returns the
     entries whose row and column lie in different clusters (the rod's elastic coupling
     across a cluster's ends) as rows, cols, vals (float64).  ``work``: float64 scratch of
-    at least (6 x the largest cluster's nodes)^2 (kept by the caller: a fresh 75 MB array
-    costs its page faults, a third of this function's wall).
+    at least (6 x the largest cluster's nodes)^2, kept by the caller (a fresh array of 75 MB
+    pays its page faults on every call).
 
-    Column by column: the cluster's M_c is written first, column-major (held rows zero), so
-    that a column of M_c J is a few vector updates by columns of M_c (a column node meets
-    J through at most three rod neighbours and its contact pairs) and is written to the
-    block contiguously; row by row, each entry of M_c met three blocks of J through short
-    loops and the block was written with a stride of its size (3x the wall in Fig. 8's
-    tight bundle).
+    Column by column: the cluster's M_c is written first, column-major (held rows zero);
+    a column node meets J only through itself and its two rod neighbours, which sit next to
+    it in M_c (a cluster's nodes are sorted), so ``_TILE_NODES`` column nodes' columns of
+    M_c J are one small matrix product (BLAS), written to the block contiguously, and their
+    contact pairs a few vector updates.  Row by row, each entry of M_c met three 6 x 6
+    blocks of J in short loops and was scattered with a stride of the block's size: 4x the
+    wall in Fig. 8's tight bundle.
     """
     n = X.shape[0]
     nq = cstart.size - 1
@@ -141,7 +142,7 @@ def cluster_blocks(
         for p in range(0, nc, _TILE_NODES):
             p1 = min(p + _TILE_NODES, nc)
             k0 = p - 1 if p > 0 and _linked(members, lo + p - 1, owner) else p
-            k1 = p1 + 1 if p1 < nc and _linked(members, lo + p1, owner) else p1
+            k1 = p1 + 1 if p1 < nc and _linked(members, lo + p1 - 1, owner) else p1
             JT = np.zeros((6 * (p1 - p), 6 * (k1 - k0)))  # -h J^T: tile nodes x their sources
             for jj in range(p1 - p):
                 j = members[lo + p + jj]
