@@ -79,12 +79,12 @@ def cluster_blocks(
     pays its page faults on every call).
 
     Column by column: the cluster's M_c is written first, column-major (held rows zero);
-    a column node meets J only through itself and its two rod neighbours, which sit next to
-    it in M_c (a cluster's nodes are sorted), so ``_TILE_NODES`` column nodes' columns of
-    M_c J are one small matrix product (BLAS), written to the block contiguously, and their
-    contact pairs a few vector updates.  Row by row, each entry of M_c met three 6 x 6
-    blocks of J in short loops and was scattered with a stride of the block's size: 4x the
-    wall in Fig. 8's tight bundle.
+    a column node meets J only through itself and its two rod neighbours (and its contact
+    pairs), so its six columns of A are vector updates by a few columns of M_c
+    (:func:`_add_columns`), written to the block contiguously, the column nodes shared
+    among the threads.  Row by row, each entry of M_c met three 6 x 6 blocks of J in short
+    loops and was scattered with a stride of the block's size.  (Tiles of column nodes as
+    small BLAS products were no faster with one thread and slower with two.)
     """
     n = X.shape[0]
     nq = cstart.size - 1
@@ -136,78 +136,58 @@ def cluster_blocks(
                     col = (6 * b + s) * size + 6 * a
                     for r in range(6):
                         M[col + r] = P[r, s]
-        # the columns of nodes inside the cluster, _TILE_NODES at a time: a node meets J
-        # through at most its two rod neighbours, which lie next to it in M_c (a cluster's
-        # nodes are sorted), so a tile's columns are one small matrix product
-        for p in range(0, nc, _TILE_NODES):
-            p1 = min(p + _TILE_NODES, nc)
-            k0 = p - 1 if p > 0 and _linked(members, lo + p - 1, owner) else p
-            k1 = p1 + 1 if p1 < nc and _linked(members, lo + p1 - 1, owner) else p1
-            JT = np.zeros((6 * (p1 - p), 6 * (k1 - k0)))  # -h J^T: tile nodes x their sources
-            for jj in range(p1 - p):
-                j = members[lo + p + jj]
-                for kk in range(k1 - k0):
-                    k = members[lo + k0 + kk]
-                    if abs(k - j) <= 1 and owner[k] == owner[j]:
-                        blk = J[k, j - k + 1]
-                        for t in range(6):
-                            for s_ in range(6):
-                                JT[6 * jj + t, 6 * kk + s_] = -h * blk[s_, t]
-            Mt = M[6 * k0 * size : 6 * k1 * size].reshape((6 * (k1 - k0), size))
-            cols = np.dot(JT, Mt)  # row 6 jj + t: column (node p + jj, t) of A
-            for jj in range(p1 - p):
-                j = members[lo + p + jj]
+        # column node j meets J only through itself and its two rod neighbours (and its
+        # contact pairs): its six columns of A are a few columns of M_c times their blocks
+        for ch in nb.prange(_CHUNKS):
+            col = np.empty((6, size))
+            for c in range(ch, nc + outside.size, _CHUNKS):
+                j = members[lo + c] if c < nc else outside[c - nc]
+                col[:] = 0.0
+                for d in range(-1, 2):  # k = j + d, whose J[k, 1 - d] reaches j
+                    k = j + d
+                    if 0 <= k < n and owner[k] == owner[j] and cluster[k] == q:
+                        _add_columns(M, size, place[k], J[k, 1 - d], h, col)
                 for y in range(ystart[j], ystart[j + 1]):  # contact pairs in the cluster
                     x = by_col[y]
                     if cluster[xrow[x]] == q:
-                        _add_columns(
-                            M, size, place[xrow[x]], xblock[x], h, cols[6 * jj : 6 * jj + 6]
-                        )
-                for t in range(6):
-                    cols[6 * jj + t, 6 * (p + jj) + t] += 1.0
-            at = base + 6 * p * size
-            blocks[at : at + cols.size] = cols.ravel()
-        # the columns of rod neighbours outside it, into the coupling entries
-        for c in nb.prange(outside.size):
-            j = outside[c]
-            col = np.zeros((6, size))
-            for d in range(-1, 2):  # k = j + d, whose J[k, 1 - d] reaches j
-                k = j + d
-                if 0 <= k < n and owner[k] == owner[j] and cluster[k] == q:
-                    _add_columns(M, size, place[k], J[k, 1 - d], h, col)
-            e = coo[q] + 36 * free[q] * c
-            for a in range(nc):
-                i = members[lo + a]
-                if held[i]:
-                    continue
-                for r in range(6):
+                        _add_columns(M, size, place[xrow[x]], xblock[x], h, col)
+                if c < nc:
                     for t in range(6):
-                        rows[e], cols_out[e], vals[e] = 6 * i + r, 6 * j + t, col[t, 6 * a + r]
-                        e += 1
+                        col[t, 6 * c + t] += 1.0
+                    at = base + 6 * c * size
+                    blocks[at : at + 6 * size] = col.ravel()
+                    continue
+                e = coo[q] + 36 * free[q] * (c - nc)  # a rod neighbour outside the cluster
+                for a in range(nc):
+                    if held[members[lo + a]]:
+                        continue
+                    for r in range(6):
+                        for t in range(6):
+                            rows[e], cols_out[e] = 6 * members[lo + a] + r, 6 * j + t
+                            vals[e] = col[t, 6 * a + r]
+                            e += 1
     return rows, cols_out, vals
 
 
-_TILE_NODES = 8  # column nodes a product in cluster_blocks makes together
-
-
-@nb.njit(**_JIT)
-def _linked(members, a, owner):  # pragma: no cover - compiled
-    """Whether members[a] and members[a + 1] are neighbours on one rod."""
-    return members[a + 1] == members[a] + 1 and owner[members[a]] == owner[members[a + 1]]
+_CHUNKS = 64  # of a cluster's column nodes, for the threads, each with one column buffer
+_ROWS = 256  # rows of M_c and A that _add_columns keeps in L1 across a block's entries
 
 
 @nb.njit(**_JIT)
 def _add_columns(M, size, pk, blk, h, col):  # pragma: no cover - compiled
     """col[t] -= h sum_s M[:, 6 pk + s] blk[s, t]: node k's load Jacobian block ``blk`` (6,
-    6) times the cluster's M_c (column-major, ``size`` rows) into six columns of A."""
-    for t in range(6):
-        out = col[t]
-        for s in range(6):
-            coef = -h * blk[s, t]
-            if coef != 0.0:
-                m = M[(6 * pk + s) * size : (6 * pk + s + 1) * size]
-                for r in range(size):
-                    out[r] += coef * m[r]
+    6) times the cluster's M_c (column-major, ``size`` rows) into six columns of A, ``_ROWS``
+    rows at a time, so that the six columns of M_c and of A stay in L1 over blk's entries."""
+    for r0 in range(0, size, _ROWS):
+        r1 = min(r0 + _ROWS, size)
+        for t in range(6):
+            out = col[t, r0:r1]
+            for s in range(6):
+                coef = -h * blk[s, t]
+                if coef != 0.0:
+                    m = M[(6 * pk + s) * size + r0 : (6 * pk + s) * size + r1]
+                    for r in range(r1 - r0):
+                        out[r] += coef * m[r]
 
 
 @nb.njit(**_JIT)
