@@ -211,7 +211,9 @@ def test_a_substep_that_overshoots_a_contact_is_rejected_not_left_to_the_guard()
 
 def _stored_run_state(name: str, *more: str):
     """(data, config, model, stepper memory) of tests/data/NAME.npz: a run's state with its
-    config overrides (and ``more``) and its stepper's memory, as a checkpoint keeps them."""
+    config overrides (and ``more``) and its stepper's memory, as a checkpoint keeps them.
+    These runs predate session 14 and had the point motor, which the multi-flagella
+    experiments no longer default to."""
     from hydra import compose, initialize_config_dir
 
     from flagsim.cli.main import CONF
@@ -222,7 +224,7 @@ def _stored_run_state(name: str, *more: str):
     data = np.load(Path(__file__).parent / "data" / f"{name}.npz")
     register()
     with initialize_config_dir(config_dir=CONF, version_base="1.3"):
-        overrides = [*data["overrides"].tolist(), *more]
+        overrides = [*data["overrides"].tolist(), "motor.body_radius=0", *more]
         cfg = to_config(OmegaConf.to_container(compose("config", overrides), resolve=True))
     model = Model(build_scene_from(cfg), cfg.solver.precision)
     memory = {k.removeprefix("stepper_"): data[k] for k in data.files if k.startswith("stepper_")}
