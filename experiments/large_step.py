@@ -39,6 +39,9 @@ RUNS = {  # name: overrides; the first is the reference
     "implicit_block16": ["solver.block=16"],
     "quick_1e-5": ["resolution=quick"],
     "quick_2e-5": ["resolution=quick", "solver.dt=2e-5"],
+    # quick's filament with the paper's hook of two segments (docs/accuracy.md)
+    "hook_1e-5": ["resolution=quick", "discretization.hook_ds=0.03"],
+    "hook_5e-6": ["resolution=quick", "discretization.hook_ds=0.03", "solver.dt=5e-6"],
 }
 
 

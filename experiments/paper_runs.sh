@@ -29,6 +29,9 @@ declare -A RUNS=(
   [fig12_quick_body]="experiment=fig12 resolution=quick t_end=1.6 motor.body_radius=1.0"
   [fig13_quick_body]="experiment=fig13 resolution=quick motor.body_radius=1.0"
   [fig8_quick_body]="experiment=fig8 resolution=quick motor.body_radius=1.0"  # the new default, to 1 s
+  # Figs. 12-14 at the paper's physics with the cell body (the experiments' default)
+  [fig12_body]="experiment=fig12 t_end=1.6 motor.body_radius=1.0"
+  [fig13_body]="experiment=fig13 motor.body_radius=1.0"
   # Fig. 10's corners at the paper's physics (the hook in 2, 4 and 6 segments), cell body
   [fig10_L060_a10]="experiment=fig10 flagellum.hook.length=0.06 flagellum.hook.bend_ratio=0.1"
   [fig10_L060_a80]="experiment=fig10 flagellum.hook.length=0.06 flagellum.hook.bend_ratio=0.0125"

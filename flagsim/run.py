@@ -256,7 +256,8 @@ def run_attrs(config: Config, scene, dt: float) -> dict:
         "git_revision": git_revision(),
         "flagsim_version": flagsim.__version__,
         "eps_um": scene.eps,
-        "ds_um": float(scene.ds[0]),
+        "ds_um": float(scene.ds[-1]),  # the filament's point spacing (the last segment's)
+        "hook_ds_um": float(scene.ds[0]),
         "dt_s": dt,
         "motor_convention": (
             "rate > 0: counterclockwise seen from the filament looking at the motor"

@@ -32,6 +32,7 @@ BAD = [
     ("Euler past its limit", ["solver=euler", "solver.dt=1e-6"], r"limit .* forward Euler"),
     ("an implicit step past its limit", ["solver.dt=1e-3"], r"limit .* implicit stepper"),
     ("a blob as small as the spacing", ["solver=euler", "discretization.eps_over_ds=1"], r"eps"),
+    ("a hook spacing of zero", ["discretization.hook_ds=0"], r"hook_ds must be a positive"),
     ("implicit blocks of one node", ["solver.block=1"], r"solver\.block must be"),
     ("implicit clusters of no block", ["solver.merge=0"], r"solver\.merge must be"),
     ("an unknown backend", ["solver.backend=gpu"], r"solver\.backend: 'gpu'"),

@@ -3,6 +3,7 @@
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 import xarray as xr
 
@@ -76,6 +77,14 @@ def test_simulate_takes_a_plain_dict_and_refuses_bad_values():
         flagsim.simulate({"discretization": {"ds": 0.0}})
     with pytest.raises(ConfigError, match="fluid"):
         flagsim.simulate({"fluid": {"viscosity": -1.0}})
+
+
+def test_a_hook_spacing_of_its_own_is_recorded_with_the_result():
+    cfg = {"discretization": {"ds": 0.1, "hook_ds": 0.03}, "flagellum": {"hook": {"length": 0.09}}}
+    ds = flagsim.simulate({**cfg, "t_end": 0})
+    assert ds.attrs["n_hook_segments"] == [3]  # 0.09 um in three of 0.03, the filament at 0.1
+    assert ds.attrs["hook_ds_um"] == pytest.approx(0.03) and ds.attrs["ds_um"] == pytest.approx(0.1)
+    np.testing.assert_allclose(np.diff(ds.s.values[:5]), [0.03, 0.03, 0.03, 0.1], rtol=1e-12)
 
 
 def test_a_new_form_from_the_command_line_and_from_python(tmp_path):

@@ -50,7 +50,7 @@ def test_reference_shape_is_the_table_one_helix_on_the_motor_axis(name):
     assert pitch == pytest.approx(f.handedness * f.pitch, rel=2e-3)
     # and the strain there is (0, kappa0, tau0) up to the discrete factor 2 sin(x/2)/x
     om = ref.omega0[far[:-1]]
-    theta = math.hypot(f.kappa0, f.tau0) * ref.ds
+    theta = math.hypot(f.kappa0, f.tau0) * float(ref.ds[-1])
     sinc = 2 * math.sin(theta / 2) / theta
     np.testing.assert_allclose(om[:, 0], 0.0, atol=1e-8)
     np.testing.assert_allclose(om[:, 1], sinc * f.kappa0, rtol=1e-3)
@@ -65,6 +65,27 @@ def test_reference_is_an_exact_discrete_equilibrium():
     assert np.abs(g).max() < 1e-12 * scene.flagella[0].stretch
     assert np.abs(m).max() < 1e-12 * scene.flagella[0].bend
     assert np.abs(model.energy(model.initial_state(), 0.0)).max() < 1e-25
+
+
+def test_a_hook_of_its_own_spacing_keeps_the_helix_and_the_rest_state():
+    """A filament at 0.06 um with the paper's hook in two segments of 0.03 um."""
+    f = TABLE_I["normal"]
+    ref = reference_rod(f, 0.06, 9.0, 0.06, hook_ds=0.03)
+    np.testing.assert_allclose(ref.ds[:2], 0.03, rtol=1e-13)
+    np.testing.assert_allclose(ref.ds[2:], 0.06, rtol=1e-13)
+    assert ref.n_hook == 2 and ref.X.shape == (153, 3)
+    np.testing.assert_allclose(np.linalg.norm(np.diff(ref.X, axis=0), axis=1), ref.ds, rtol=1e-13)
+    np.testing.assert_allclose(ref.X[:3, :2], 0.0, atol=1e-15)  # the hook on the motor axis
+    assert ref.X[2, 2] == pytest.approx(0.06, rel=1e-13)  # ... ending on a node
+    _, _, radius, pitch = fit_helix(ref.X[ref.X[:, 2] > 3.06])
+    assert radius == pytest.approx(f.radius, rel=2e-3)
+    assert pitch == pytest.approx(f.handedness * f.pitch, rel=2e-3)
+    scene = build_scene([Flagellum()], ds=0.06, eps=0.105, hook_ds=0.03)
+    # a node stands for half of each of its segments
+    np.testing.assert_allclose(scene.ds_node[:4], [0.03, 0.03, 0.045, 0.06], rtol=1e-13)
+    g, m = Model(scene).loads(scene.X0, scene.D0, 0.0)
+    assert np.abs(g).max() < 1e-12 * scene.flagella[0].stretch
+    assert np.abs(m).max() < 1e-12 * scene.flagella[0].bend
 
 
 def test_custom_form_builds_its_own_helix():

@@ -223,6 +223,8 @@ def check(c: Config) -> None:
     positive("discretization.eps_over_ds", d.eps_over_ds)
     if d.eps is not None:
         positive("discretization.eps", d.eps)
+    if d.hook_ds is not None:
+        positive("discretization.hook_ds", d.hook_ds)
     if d.ds > 0 and d.ds > 0.5 * (fil.length + hook.length):
         errors.append(
             f"discretization.ds ({d.ds} um) leaves fewer than two segments on "
@@ -302,7 +304,12 @@ def placements_from(c: Config, rest: Flagellum) -> list:
         places = layouts.angled(sc.separation, sc.half_angle)
     elif sc.layout == "central":
         ref = reference_rod(
-            rest.form, rest.hook_length, rest.filament_length, c.discretization.ds, rest.ramp
+            rest.form,
+            rest.hook_length,
+            rest.filament_length,
+            c.discretization.ds,
+            rest.ramp,
+            c.discretization.hook_ds,
         )
         try:
             places = layouts.central(ref.X[-1], sc.tilt, sc.tip_distance)
@@ -402,6 +409,7 @@ def build_scene_from(c: Config) -> Scene:
         eps=blob_size(c),
         fluid=Fluid(viscosity=c.fluid.viscosity, drag=c.fluid.drag),
         contact=Contact(stiffness=c.contact.stiffness, distance=c.contact.distance),
+        hook_ds=c.discretization.hook_ds,
     )
     _check_apart(scene)
     try:

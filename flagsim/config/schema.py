@@ -138,6 +138,9 @@ class DiscretizationConfig:
     ds: float = 0.03  # point spacing along the rod, um (rounded so L is a whole number of ds)
     eps_over_ds: float = 3.5  # blob size eps = eps_over_ds * ds (paper: 3.5) ...
     eps: float | None = None  # ... unless eps is given here, um
+    # point spacing on the hook, um (null: ds).  Lets a coarse filament keep the paper's hook
+    # of two segments (hook_ds 0.03 with ds 0.06: docs/accuracy.md, "A hook of its own")
+    hook_ds: float | None = None
 
 
 @dataclass

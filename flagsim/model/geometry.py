@@ -6,12 +6,14 @@ straight hook).  The paper writes s for the curve parameter; we keep the curve a
 true arc length along it, so L_h + L_f is the rod's length and the pitch is exactly P.
 
 Construction (motor at the origin, motor axis +z):
-1. node arc lengths s_k = k ds, with ds = L / round(L / ds) so the rod ends on a node;
+1. node arc lengths s_k = k ds, with ds = L / round(L / ds) so the rod ends on a node; or,
+   with a hook spacing of its own, the hook at L_h / round(L_h / ds_h) and the filament at
+   L_f / round(L_f / ds), so that the junction is a node;
 2. node triads: identity on the hook, the Frenet frame (D^1 normal, D^2 binormal, D^3
    tangent) of the curve on the filament, so the strain is (0, kappa, tau) where it is
    helical; the two agree at the hook-filament junction (normal = +x there).  A straight
    filament (radius 0) keeps the hook's frame, turned about the axis by its intrinsic twist;
-3. positions by X_{k+1} = X_k + ds D^3_{k+1/2}: zero shear and stretch by construction;
+3. positions by X_{k+1} = X_k + ds_k D^3_{k+1/2}: zero shear and stretch by construction;
 4. intrinsic strain = the discrete strain of these triads.
 
 Hence elastic force and moment vanish to round-off: the rod is at rest until the motor
@@ -34,7 +36,8 @@ class ReferenceRod:
     """Arrays of one flagellum in its reference configuration (motor frame = identity).
 
     X (n, 3) um, D (n, 3, 3) node triads (rows D^1, D^2, D^3), s (n,) arc length um,
-    omega0 (n-1, 3) intrinsic strain 1/um, ds um, n_hook segments lying on the hook.
+    omega0 (n-1, 3) intrinsic strain 1/um, ds (n-1,) segment lengths um, n_hook segments
+    lying on the hook.
     """
 
     X: np.ndarray
@@ -66,14 +69,34 @@ def _curve(z: np.ndarray, form: Form, hook_length: float, ramp: float):
     return d1, d2
 
 
+def node_arc_lengths(
+    hook_length: float, filament_length: float, ds: float, hook_ds: float | None = None
+) -> np.ndarray:
+    """Arc lengths (um) of a flagellum's nodes: spacing ds over the whole rod, or, with
+    ``hook_ds``, hook_ds on the hook and ds on the filament (each rounded to fit)."""
+    if hook_ds is None or hook_length == 0:
+        length = hook_length + filament_length
+        n = max(1, round(length / ds))
+        return np.arange(n + 1) * (length / n)
+    nh = max(1, round(hook_length / hook_ds))
+    nf = max(1, round(filament_length / ds))
+    hook = np.arange(nh + 1) * (hook_length / nh)
+    return np.concatenate([hook, hook_length + np.arange(1, nf + 1) * (filament_length / nf)])
+
+
 def reference_rod(
-    form: Form, hook_length: float, filament_length: float, ds: float, ramp: float = 2.0
+    form: Form,
+    hook_length: float,
+    filament_length: float,
+    ds: float,
+    ramp: float = 2.0,
+    hook_ds: float | None = None,
 ) -> ReferenceRod:
-    """Build the reference flagellum of Eqs. (1)-(2) (see the module docstring)."""
-    length = hook_length + filament_length
-    nseg = max(1, round(length / ds))
-    ds = length / nseg
-    s = np.arange(nseg + 1) * ds
+    """Build the reference flagellum of Eqs. (1)-(2) (see the module docstring); ``hook_ds``
+    (um) spaces the hook's nodes apart from the filament's."""
+    s = node_arc_lengths(hook_length, filament_length, ds, hook_ds)
+    nseg = s.size - 1
+    ds = np.diff(s)
     D = np.tile(np.eye(3), (nseg + 1, 1, 1))
 
     on_filament = s > hook_length
@@ -99,10 +122,10 @@ def reference_rod(
     seg = np.arange(nseg)
     Dh = half_frames(D, seg)
     X = np.zeros((nseg + 1, 3))
-    X[1:] = np.cumsum(ds * Dh[:, 2, :], axis=0)
+    X[1:] = np.cumsum(ds[:, None] * Dh[:, 2, :], axis=0)
 
     omega0 = np.empty((nseg, 3))
     sigma = np.empty((nseg, 3))
-    strains(X, D, seg, np.full(nseg, ds), omega0, sigma)
-    n_hook = int(np.count_nonzero((s[:-1] + 0.5 * ds) < hook_length))
+    strains(X, D, seg, ds, omega0, sigma)
+    n_hook = int(np.count_nonzero(0.5 * (s[:-1] + s[1:]) < hook_length))
     return ReferenceRod(X=X, D=D, s=s, omega0=omega0, ds=ds, n_hook=n_hook)

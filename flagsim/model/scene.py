@@ -81,14 +81,16 @@ def build_scene(
     fluid: Fluid | None = None,
     contact: Contact | None = None,
     tracers: np.ndarray | None = None,
+    hook_ds: float | None = None,
 ) -> Scene:
     """Pack ``flagella`` at point spacing ``ds`` (um) with blob size ``eps`` (um).
 
-    ``tracers`` (T, 3): initial positions (um) of passive fluid markers.
+    ``tracers`` (T, 3): initial positions (um) of passive fluid markers.  ``hook_ds`` (um):
+    the hooks' own spacing (None: ds).
     """
     parts = []
     for fl in flagella:
-        ref = reference_rod(fl.form, fl.hook_length, fl.filament_length, ds, fl.ramp)
+        ref = reference_rod(fl.form, fl.hook_length, fl.filament_length, ds, fl.ramp, hook_ds)
         m = fl.motor
         Q = align_z(m.axis) if m is not None else np.eye(3)
         origin = np.asarray(m.position, float) if m is not None else np.zeros(3)
@@ -112,9 +114,9 @@ def build_scene(
         X0=np.concatenate([p[1] for p in parts]),
         D0=np.concatenate([p[2] for p in parts]),
         s=np.concatenate([p[0].s for p in parts]),
-        ds_node=np.concatenate([np.full(n, p[0].ds) for p, n in zip(parts, sizes, strict=False)]),
+        ds_node=np.concatenate([node_lengths(p[0].ds) for p in parts]),
         seg=seg.astype(np.int64),
-        ds=np.concatenate([np.full(n - 1, p[0].ds) for p, n in zip(parts, sizes, strict=False)]),
+        ds=np.concatenate([p[0].ds for p in parts]),
         a=np.concatenate([p[3] for p in parts]),
         b=np.concatenate([p[4] for p in parts]),
         omega0=np.concatenate([p[0].omega0 for p in parts]),
@@ -127,6 +129,12 @@ def build_scene(
         contact=contact or Contact(),
         tracers0=np.zeros((0, 3)) if tracers is None else np.asarray(tracers, float).reshape(-1, 3),
     )
+
+
+def node_lengths(ds: np.ndarray) -> np.ndarray:
+    """The length (um) each node of a rod stands for, from its segment lengths: the mean of
+    its two segments, the end segment's at an end (as with uniform spacing, where it is ds)."""
+    return np.concatenate([ds[:1], 0.5 * (ds[:-1] + ds[1:]), ds[-1:]])
 
 
 def hook_segments(scene: Scene, f: int) -> int:
