@@ -209,11 +209,41 @@ def test_a_substep_that_overshoots_a_contact_is_rejected_not_left_to_the_guard()
     assert min(largest.values()) < 0.025
 
 
+def test_a_strain_that_grows_without_a_zigzag_grows_the_clusters():
+    """Fig. 10's pair at the paper's physics (60 nm hook at a/80, cell body), from its state
+    at 0.51575 s: clusters of 4 blocks there let the strain of a segment astride two clusters
+    grow 5 % a substep, smoothly (no zigzag for the watch, no jump for the strain check), to
+    0.4 by 0.5165 s, where the blow-up guard stopped the run.  With the creep check off that
+    happens again; with it the clusters grow and the strain stays a physical one."""
+    from flagsim.dynamics.implicit import LinearlyImplicit
+    from flagsim.dynamics.rhs import State
+
+    data, cfg, model, memory = _stored_run_state("fig10_paper_creep", "motor.body_radius=1.0")
+    dt = cfg.solver.dt
+    largest, blocks = {}, {}
+    for creep in (np.inf, LinearlyImplicit().creep):
+        stepper = LinearlyImplicit(block=cfg.solver.block, merge=cfg.solver.merge, creep=creep)
+        stepper.recall(memory)
+        state, t, largest[creep] = (
+            State(data["X"], data["D"], np.zeros((0, 3))),
+            float(data["t"]),
+            0,
+        )
+        for _ in range(150):
+            state = stepper(model, state, t, dt)
+            t += dt
+            largest[creep] = max(largest[creep], np.abs(model.sigma).max())
+        blocks[creep] = stepper.cluster_blocks
+    assert largest[np.inf] > 0.2  # the runaway, as in the run
+    assert largest[LinearlyImplicit().creep] < 0.05  # a transient, gone within ~10 substeps
+    assert blocks[LinearlyImplicit().creep] > blocks[np.inf] == 4
+
+
 def _stored_run_state(name: str, *more: str):
     """(data, config, model, stepper memory) of tests/data/NAME.npz: a run's state with its
     config overrides (and ``more``) and its stepper's memory, as a checkpoint keeps them.
-    These runs predate session 14 and had the point motor, which the multi-flagella
-    experiments no longer default to."""
+    The runs before session 15 had the point motor, which the multi-flagella experiments
+    no longer default to: a later run's state says motor.body_radius in ``more``."""
     from hydra import compose, initialize_config_dir
 
     from flagsim.cli.main import CONF

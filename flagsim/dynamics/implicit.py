@@ -28,23 +28,24 @@ motor turns exactly and its neighbours respond to it implicitly; the triads turn
 solved rotation vectors (Rodrigues), orthonormal to round-off; a state at rest (f = 0)
 stays exactly at rest.
 
-Step control.  A substep whose factorization is singular, whose solution is not finite,
-or which moves a point by more than ``max_move`` x eps or turns a triad by more than
+Step control.  A substep whose factorization is singular, whose solution is not finite, or
+which moves a point by more than ``max_move`` x eps or turns a triad by more than
 ``max_turn`` rad (far past any physical motion in one step, and past the at most D_m < eps
 by which a contact pushes two points apart; the signature of a diverging step), or whose
-largest strain jumps (:meth:`LinearlyImplicit._strained`),
-or which pushes two flagella deep into contact (:meth:`LinearlyImplicit._overlapping`) is
-rejected: the state is kept and the substep retried (below).  Before that, a step map
-gone unstable shows as a sawtooth in time: the point velocities zigzag from substep to
-substep, the zigzag growing geometrically (:meth:`LinearlyImplicit._watch`); once it has
-grown ``wobble_steps`` in a row the clusters grow (twice the blocks each, up to ``merge``)
-or, at that cap, the substep halves, the step kept (the mode is still ~1e-3 eps); a
-rejected substep does the same.  Which substeps are stable is found this way, not
-predicted: it depends on how the flagella touch, and not even monotonically on h (Fig.
-8's ring zigzags at 2.5e-6 s as its flagella first touch, 0.151 s, and not at 5e-6 s; in
-the tight bundle at 0.25 s, the other way round).  A shortened substep is held for
-``hold`` substeps, then doubles, up to dt (grown clusters stay grown); below
-dt / 2^``max_halvings`` the run stops (:class:`BlowupError`).
+largest strain jumps (:meth:`LinearlyImplicit._strained`), or which pushes two flagella
+deep into contact (:meth:`LinearlyImplicit._overlapping`) is rejected: the state is kept
+and the substep retried (below).  Before that, a step map gone unstable shows as a
+sawtooth in time: the point velocities zigzag from substep to substep, the zigzag growing
+geometrically (:meth:`LinearlyImplicit._watch`); once it has grown ``wobble_steps`` in a
+row the clusters grow (twice the blocks each, up to ``merge``) or, at that cap, the
+substep halves, the step kept (the mode is still ~1e-3 eps); a rejected substep does the
+same, and so does a mode past +1, which grows without a zigzag: the largest strain rising
+geometrically (:meth:`LinearlyImplicit._creeping`).  Which substeps are stable is found
+this way, not predicted: it depends on how the flagella touch, and not even monotonically
+on h (Fig. 8's ring zigzags at 2.5e-6 s as its flagella first touch, 0.151 s, and not at
+5e-6 s; in the tight bundle at 0.25 s, the other way round).  A shortened substep is held
+for ``hold`` substeps, then doubles, up to dt (grown clusters stay grown); below dt /
+2^``max_halvings`` the run stops (:class:`BlowupError`).
 Steps that saturate instead of diverging are the blow-up guard's to catch
 (flagsim.simulation.guard).
 """
@@ -284,6 +285,8 @@ class LinearlyImplicit:
         max_stale_turn: float = 0.5,
         wobble: float = 1e-2,
         wobble_steps: int = 8,
+        creep: float = 0.02,
+        creep_floor: float = 0.02,
         hold: int = 1000,
     ):
         self.block = block
@@ -301,6 +304,8 @@ class LinearlyImplicit:
         self.max_stale_turn = max_stale_turn
         self.wobble = wobble
         self.wobble_steps = wobble_steps
+        self.creep = creep
+        self.creep_floor = creep_floor
         self.hold = hold
         self.h = math.inf
         self._held_for = 0  # accepted substeps at a shortened h
@@ -309,6 +314,7 @@ class LinearlyImplicit:
         self._wobble = 0.0  # its velocity jump, in eps (see _watch)
         self._growing = 0  # substeps the jump has grown in a row
         self._strain_change = 0.0  # the last substep's change of the largest strain
+        self._creeping_for = 0  # substeps it has grown by more than `creep` in a row
         self.accepted = 0
         self.rejected = 0
         self.factorizations = 0
@@ -491,11 +497,11 @@ class LinearlyImplicit:
         turn = np.sqrt((dq[:, 3:] ** 2).sum(axis=1)).max(initial=0.0)
         return move <= self.max_move and turn <= self.max_turn
 
-    def _strained(self, model: Model, new: State) -> tuple[bool, float]:
+    def _strained(self, model: Model, new: State) -> tuple[bool, float, float]:
         """Whether the substep to ``new`` raised the largest shear/stretch strain by more than
         ``max_strain_jump`` where that is no smooth rise (the watch sees the point velocities
-        zigzag, growing, two substeps in a row, or the last substep lowered it), and the
-        change itself.  Two modes of the step map outrun the watch's eight zigzags.  One
+        zigzag, growing, two substeps in a row, or the last substep lowered it), and that
+        strain before and after.  Two modes of the step map outrun the watch's eight zigzags.  One
         doubles a substep: Fig. 10's pair at quick (120 nm hook at a/40, 0.425 s), a
         contact pair split between two clusters (only each point's own block implicit, so
         their relative motion half explicit), grew its largest move a substep 0.0015 ->
@@ -517,7 +523,23 @@ class LinearlyImplicit:
         before = np.abs(model.sigma).max(initial=0.0)  # of the state the substep left
         change = np.abs(sigma).max(initial=0.0) - before
         unsmooth = self._growing >= 2 or self._strain_change < 0
-        return bool(unsmooth and not change <= self.max_strain_jump), float(change)
+        return bool(unsmooth and not change <= self.max_strain_jump), float(before), before + change
+
+    def _creeping(self, before: float, after: float) -> bool:
+        """Whether the largest shear/stretch strain has grown by more than ``creep`` a
+        substep, past ``creep_floor``, ``wobble_steps`` substeps in a row: a mode of the step
+        map beyond +1, which grows without the zigzag :meth:`_watch` looks for.  Fig. 10's
+        pair at the paper's physics (60 nm hook at a/80, cell body, 0.5158 s, clusters of 4
+        blocks) grew the strain of one segment astride two clusters from 0.012 to 0.078 in
+        35 substeps (5 % a substep, no zigzag, no jump past ``max_strain_jump``), to 0.4 by
+        0.5165 s, where the blow-up guard stopped the run (shear + stretch 58 % of the
+        elastic energy); clusters of 8 blocks, taken at the first rejected substep, brought
+        it back down (docs/stability.md, "A mode past +1").  Physical strains stay below
+        5e-3 in a bundle and grow far slower than 1 % a substep (a hook the point motor
+        shears to 0.12 takes ~2400 substeps)."""
+        grew = after > self.creep_floor and after > (1.0 + self.creep) * before
+        self._creeping_for = self._creeping_for + 1 if grew else 0
+        return self._creeping_for >= self.wobble_steps
 
     def _overlapping(self, model: Model, state: State, new: State) -> bool:
         """Whether the substep to ``new`` pushed points of two flagella deeper into contact
@@ -556,6 +578,7 @@ class LinearlyImplicit:
             "wobble": np.float64(self._wobble),
             "growing": np.int64(self._growing),
             "strain_change": np.float64(self._strain_change),
+            "creeping": np.int64(self._creeping_for),
             "accepted": np.int64(self.accepted),
             "rejected": np.int64(self.rejected),
             "factorizations": np.int64(self.factorizations),
@@ -574,6 +597,7 @@ class LinearlyImplicit:
         self._wobble = float(memory.get("wobble", 0.0))
         self._growing = int(memory.get("growing", 0))
         self._strain_change = float(memory.get("strain_change", 0.0))
+        self._creeping_for = int(memory.get("creeping", 0))
         for key in ("accepted", "rejected", "factorizations"):
             setattr(self, key, int(memory.get(key, 0)))
         self._rate = memory.get("rate")
@@ -615,13 +639,13 @@ class LinearlyImplicit:
         substeps in 5 ms against 1000 held at 16 blocks, docs/stability.md)."""
         if self.cluster_blocks < self.merge:
             self.cluster_blocks = min(2 * self.cluster_blocks, self.merge)
-            self._growing = 0
+            self._growing = self._creeping_for = 0
             self._lu = None
         else:
             self._shorten(h, t, dt)
 
     def _shorten(self, h: float, t: float, dt: float) -> None:
-        self.h, self._held_for, self._growing = h / 2, 0, 0
+        self.h, self._held_for, self._growing, self._creeping_for = h / 2, 0, 0, 0
         if self.h < dt / 2**self.max_halvings:
             raise BlowupError(
                 f"the implicit step failed at t = {t:.6g} s even at a substep of "
@@ -644,7 +668,7 @@ class LinearlyImplicit:
             dq, U = self._solve(model, state, t, h, scheduled)
             scheduled = False
             new = None if dq is None else _moved(model, state, dq, h, U, t + h)
-            jumped, change = (False, 0.0) if new is None else self._strained(model, new)
+            jumped, before, after = (False, 0.0, 0.0) if new is None else self._strained(model, new)
             if new is not None and (jumped or self._overlapping(model, state, new)):
                 new = None
             if new is None:
@@ -652,11 +676,11 @@ class LinearlyImplicit:
                 self._lu = None
                 self._remedy(h, t, dt)
                 continue
-            if self._watch(dq, h, model.scene.eps):
+            if self._watch(dq, h, model.scene.eps) | self._creeping(before, after):
                 self._remedy(h, t, dt)  # the mode is still small: keep this substep
             state = new
             t += h
-            self._strain_change = change
+            self._strain_change = after - before
             self.accepted += 1
             if self.h < dt:
                 self._held_for += 1
