@@ -80,6 +80,7 @@ def simulate(
         first_step = min(dt, euler_limit(scene)[0])
     else:
         check_time_step(dt, scene, solver.allow_unstable, solver.integrator, solver.block)
+    every = steps_between(config.output.every, dt)
     stepper = make_stepper(
         solver.integrator,
         scene.eps,
@@ -88,10 +89,10 @@ def simulate(
         solver.block,
         solver.refresh,
         solver.merge,
+        sample_every=every,  # in contact, frames are read just after a refresh
     )
     model = Model(scene, solver.precision, backend(solver.backend))
     n_steps = round(config.t_end / dt)
-    every = steps_between(config.output.every, dt)
     spec = FrameSpec(
         scene, flux_disk(config, scene), config.output.triads, stepper, config.output.flux.radii
     )

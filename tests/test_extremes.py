@@ -239,6 +239,38 @@ def test_a_strain_that_grows_without_a_zigzag_grows_the_clusters():
     assert blocks[LinearlyImplicit().creep] > blocks[np.inf] == 4
 
 
+def test_a_bundle_frame_is_read_just_after_a_refresh():
+    """Fig. 10's pair at quick, bundled (0.565 s): with the factorization 20 substeps old its
+    flux reads ~4 um^3/s high (nodes in contact keep the lab frame while the rods spin, so
+    their stiff strains drift off the slow manifold as it ages; docs/accuracy.md); refreshed
+    two substeps before the frame (``sample_every``) it reads what a factorization fresh
+    at every substep gives, which is forward Euler's at a converged 2.5e-8 s to 0.3
+    um^3/s from this state (`flagsim-bench refresh`, the docs' table)."""
+    from flagsim.config.build import flux_disk
+    from flagsim.dynamics.implicit import LinearlyImplicit
+    from flagsim.dynamics.rhs import State
+    from flagsim.hydro import disk_flux
+
+    data, cfg, model, memory = _stored_run_state("fig10_quick_bundle", "motor.body_radius=1.0")
+    disk, mu, dt = flux_disk(cfg, model.scene), model.scene.fluid.viscosity, cfg.solver.dt
+    flux = {}
+    for refresh, sample_every in ((20, 0), (20, 20), (1, 0)):
+        stepper = LinearlyImplicit(
+            block=cfg.solver.block, merge=cfg.solver.merge, refresh=refresh,
+            sample_every=sample_every,
+        )  # fmt: skip
+        stepper.recall(memory)
+        state, t = State(data["X"], data["D"], np.zeros((0, 3))), float(data["t"])
+        for _ in range(20):
+            state = stepper(model, state, t, dt)
+            t += dt
+        model.energy(state, t)
+        flux[refresh, sample_every] = sum(disk_flux(disk, *s, mu) for s in model.sources(state.X))
+    fresh = flux[1, 0]
+    assert flux[20, 0] - fresh > 2.0  # the aged operator's bias
+    assert abs(flux[20, 20] - fresh) < 0.5
+
+
 def _stored_run_state(name: str, *more: str):
     """(data, config, model, stepper memory) of tests/data/NAME.npz: a run's state with its
     config overrides (and ``more``) and its stepper's memory, as a checkpoint keeps them.

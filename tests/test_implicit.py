@@ -681,3 +681,20 @@ def test_through_a_tight_bundle_the_default_stepper_converges_as_the_step_shrink
     gap = {dt: np.abs(ends[dt] - ends[1.25e-6]).max() for dt in (5e-6, 2.5e-6)}
     assert gap[5e-6] < 0.01  # um
     assert gap[5e-6] > 2.0 * gap[2.5e-6]
+
+
+def test_a_lone_rods_loads_show_no_sawtooth_between_refreshes(coarse_run):
+    """`flagsim-bench refresh`: without contact every node's block turns with its triad, so
+    a factorization 20 steps old follows forward Euler (at a step far below its limit) as
+    closely as one fresh at every step, flux and nodes alike (measured: flux within 0.06
+    and 0.04 of 4.43 um^3/s); in a bundle the aged one's flux runs +12 off where the fresh
+    one's stays within 0.7 (docs/accuracy.md, and
+    `test_a_bundle_frame_is_read_just_after_a_refresh`)."""
+    from flagsim.cli.bench import bench_refresh
+
+    euler, aged, fresh = bench_refresh(coarse_run, None, 2e-4, [20, 1], 1e-7, skip=2)
+    assert euler["stepper"].startswith("euler") and aged["factorizations"] == 2
+    assert fresh["factorizations"] == 40
+    for row in (aged, fresh):
+        assert row["largest_gap"] < 0.03 * abs(euler["mean_flux"])
+    assert aged["node_gap_um"] < 1.5 * fresh["node_gap_um"]

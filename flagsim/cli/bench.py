@@ -12,6 +12,7 @@
     flagsim-bench integrators       # error against cost of Euler and Heun
     flagsim-bench step-map RUN      # does a step amplify perturbations at RUN's state?
     flagsim-bench step-convergence RUN  # RUN's stepper at several steps from its state
+    flagsim-bench refresh RUN       # RUN's loads between the implicit stepper's refreshes
     flagsim-bench flux-disks RUN    # the flux through disks of several sizes at RUN's state
     flagsim-bench flux-disks RUN --by-part  # ... split by motor / hook / filament / contact
 
@@ -585,6 +586,90 @@ def bench_step_convergence(
     return rows
 
 
+def bench_refresh(
+    run: str,
+    state_path: str | None,
+    span: float,
+    refreshes: list[int],
+    euler_dt: float,
+    skip: int = 10,
+) -> list[dict]:
+    """The flux (um^3/s, the run's disk) after every step of the run's implicit stepper,
+    its memory recalled, for ``span`` s from the run's checkpoint (or ``state_path``) at
+    each factorization age limit of ``refreshes`` (steps between refreshes), against forward
+    Euler at ``euler_dt`` s (float64 sums) at the same times: its mean, its mean gap to
+    Euler's over all steps, one step after and on the step before a scheduled refresh, its
+    largest gap, and the largest distance of a node from Euler's at the end (um); the
+    first ``skip`` steps, where a stored state (a checkpoint falls just before a refresh)
+    snaps back to the slow manifold, left out of the flux columns.  In a bundle the
+    factorization's
+    age shows as a sawtooth (docs/accuracy.md, "A bundle's loads between refreshes")."""
+    import h5py
+
+    from flagsim.dynamics.integrators import make_stepper
+    from flagsim.hydro import Disk, disk_flux
+    from flagsim.run import checkpoint_path
+
+    with h5py.File(f"{run}/result.h5", "r") as f:
+        disk = Disk(
+            np.asarray(f.attrs["flux_disk_center_um"]),
+            np.asarray(f.attrs["flux_disk_normal"]),
+            float(np.ravel(f.attrs["flux_disk_radius_um"])[0]),
+        )
+    ckpt = np.load(state_path or checkpoint_path(f"{run}/result.h5"))
+    memory = {k[len("stepper_") :]: ckpt[k] for k in ckpt.files if k.startswith("stepper_")}
+
+    def flux(model, state, t):
+        model.energy(state, t)  # leaves the state's loads in the model
+        mu = model.scene.fluid.viscosity
+        return sum(disk_flux(disk, *src, mu) for src in model.sources(state.X))
+
+    def trajectory(integrator, dt, precision, refresh, stride):
+        config, model, X, D, t0 = _run_state(run, state_path, precision)
+        t0 = round(t0 / config.solver.dt) * config.solver.dt  # the run's own steps
+        stepper = make_stepper(
+            integrator, model.scene.eps, config.solver.tolerance, dt, config.solver.block,
+            refresh, config.solver.merge,
+        )  # fmt: skip
+        if hasattr(stepper, "recall"):
+            stepper.recall(memory)
+        done = getattr(stepper, "factorizations", 0)
+        state, fluxes, start = State(X.copy(), D.copy(), np.zeros((0, 3))), [], time.perf_counter()
+        for i in range(round(span / dt)):
+            state = stepper(model, state, t0 + i * dt, dt)
+            if (i + 1) % stride == 0:
+                fluxes.append(flux(model, state, t0 + (i + 1) * dt))
+        wall = time.perf_counter() - start
+        factored = getattr(stepper, "factorizations", 0) - done
+        return np.array(fluxes), state.X, factored, wall, config.solver.dt
+
+    dt = _run_state(run, state_path, None)[0].solver.dt
+    euler, X_euler, _, wall, _ = trajectory("euler", euler_dt, "float64", 1, round(dt / euler_dt))
+    rows = []
+    for refresh in refreshes:
+        f, X, factored, wall_i, _ = trajectory("implicit", dt, None, refresh, 1)
+        steps = np.arange(1, f.size + 1)  # the state after step k
+        kept = steps > skip
+        gap = (f - euler)[kept]
+        after, before = (steps[kept] % refresh == 1 % refresh), (steps[kept] % refresh == 0)
+        rows.append(
+            {
+                "stepper": f"implicit {dt:g} s, refresh {refresh}",
+                "mean_flux": round(float(f[kept].mean()), 2),
+                "gap_mean": round(float(gap.mean()), 2),
+                "gap_after_refresh": round(float(gap[after].mean()), 2),
+                "gap_before_refresh": round(float(gap[before].mean()), 2),
+                "largest_gap": round(float(np.abs(gap).max()), 2),
+                "node_gap_um": float(f"{np.linalg.norm(X - X_euler, axis=1).max():.2g}"),
+                "factorizations": factored,
+                "wall_s": round(wall_i, 1),
+            }
+        )
+    euler_row = {k: "" for k in rows[0]} | {"stepper": f"euler {euler_dt:g} s, float64"}
+    euler_row["mean_flux"] = round(float(euler[skip:].mean()), 2)
+    return [euler_row | {"wall_s": round(wall, 1)}, *rows]
+
+
 def _set_limits(stepper, settings: dict) -> None:
     """Set the implicit stepper's own limits by name (values as strings or numbers)."""
     for key, value in settings.items():
@@ -898,6 +983,16 @@ def main(argv: list[str] | None = None) -> None:
         help="the implicit stepper's own limits, e.g. wobble=1e-3 first_merge=16",
     )
     sc.add_argument("overrides", nargs="*", help="config changes, e.g. solver.refresh=100")
+    rf = sub.add_parser(
+        "refresh", help="a run's flux between the implicit stepper's refreshes, against Euler"
+    )
+    rf.add_argument("run", help="a job directory (its .hydra/config.yaml gives the scene)")
+    rf.add_argument("--state", help="an .npz with X, D, t (default: the run's checkpoint)")
+    rf.add_argument("--span", type=float, default=1e-3, help="simulated time, s")
+    rf.add_argument("--refreshes", type=int, nargs="+", default=[50, 10, 1])
+    rf.add_argument(
+        "--euler-dt", type=float, default=2.5e-8, help="forward Euler's step, s (converged)"
+    )
     fd = sub.add_parser(
         "flux-disks", help="flux through disks of several radii and heights at a run's state"
     )
@@ -958,6 +1053,8 @@ def main(argv: list[str] | None = None) -> None:
         except ValueError as e:
             p.error(str(e))
         print(_table(rows))
+    elif args.what == "refresh":
+        print(_table(bench_refresh(args.run, args.state, args.span, args.refreshes, args.euler_dt)))
     elif args.what == "flux-disks" and args.by_part:
         print(_table(bench_flux_parts(args.run, args.state, args.radii)))
     elif args.what == "flux-disks":

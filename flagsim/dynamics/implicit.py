@@ -21,7 +21,16 @@ Jacobian and its factorization (cluster by cluster, :class:`ClusterLU`) are reus
 node's triad in between (co-rotation, below), and refreshed early when the substep changes
 or a triad has turned by ``max_stale_turn`` rad (at the paper's 5e-6 s and 100 Hz, the
 50 steps between refreshes turn 0.16 rad: the schedule comes first); contacts that come
-in between are added to it by low-rank (Woodbury) updates.
+in between are added to it by low-rank (Woodbury) updates.  In contact the operator's age
+shows: nodes in contact keep the lab frame (below), so as the rods spin their stiff
+strains leave the slow manifold in proportion to the turn since the refresh and snap back
+at the next one, a sawtooth in every load-derived quantity (a bundled pair's flux: +3
+um^3/s over 50 steps at the paper's physics, +13 at quick, against forward Euler at a
+converged step; docs/accuracy.md, "A bundle's loads between refreshes").  So in contact the
+step ``sample_lead`` steps before each output frame (``sample_every`` steps) also
+refreshes: the first substep after a refresh overshoots as the strains snap back (-1.1
+um^3/s there at the paper's physics, -1.7 at quick), the next is past it and the drift has
+not built up (-0.6, +0.3), so frames are read two steps after a refresh.
 
 Motor nodes' rows are the identity with their prescribed increment on the right, so the
 motor turns exactly and its neighbours respond to it implicitly; the triads turn by the
@@ -288,6 +297,8 @@ class LinearlyImplicit:
         creep: float = 0.02,
         creep_floor: float = 0.02,
         hold: int = 1000,
+        sample_every: int = 0,
+        sample_lead: int = 2,
     ):
         self.block = block
         self.refresh = refresh
@@ -307,6 +318,8 @@ class LinearlyImplicit:
         self.creep = creep
         self.creep_floor = creep_floor
         self.hold = hold
+        self.sample_every = sample_every
+        self.sample_lead = sample_lead
         self.h = math.inf
         self._held_for = 0  # accepted substeps at a shortened h
         self._rate = None  # the last substep's point velocities (N, 3), um/s
@@ -393,6 +406,14 @@ class LinearlyImplicit:
             return True
         cos = (np.einsum("nij,nij->n", state.D, self._D_factored) - 1.0) / 2.0
         return cos.min(initial=1.0) < math.cos(self.max_stale_turn)
+
+    def _sampled_soon(self, step: int) -> bool:
+        """Whether a state read every ``sample_every`` steps comes ``sample_lead`` steps
+        after this one while nodes are in contact: refreshed now, it is read past the
+        refresh's overshoot and before the drift (module docstring)."""
+        if not self.sample_every or (step + self.sample_lead) % self.sample_every:
+            return False
+        return self._lu is not None and bool(self._covered.any())
 
     def _cover(self, model: Model, state: State, h: float, new: np.ndarray) -> None:
         """Add the normal stiffness of the contact pairs ``new`` (P, 2) that came since the
@@ -659,7 +680,8 @@ class LinearlyImplicit:
         t_end = t + dt
         # Refreshes fall on whole multiples of `refresh` steps (and on events), so a run
         # resumed from a checkpoint on such a multiple factors where the uninterrupted run did.
-        scheduled = round(t / dt) % self.refresh == 0
+        step = round(t / dt)
+        scheduled = step % self.refresh == 0 or self._sampled_soon(step)
         self.h = min(self.h, dt)
         while t < t_end - 1e-9 * dt:
             # the last substep lands on t_end; one that rounding alone makes shorter than
