@@ -602,31 +602,22 @@ def bench_refresh(
     largest gap, and the largest distance of a node from Euler's at the end (um); the
     first ``skip`` steps, where a stored state (a checkpoint falls just before a refresh)
     snaps back to the slow manifold, left out of the flux columns.  In a bundle the
-    factorization's
-    age shows as a sawtooth (docs/accuracy.md, "A bundle's loads between refreshes")."""
-    import h5py
+    factorization's age shows as a sawtooth (docs/accuracy.md, "A bundle's loads between
+    refreshes")."""
+    from omegaconf import OmegaConf
 
+    from flagsim.config.build import flux_disk
     from flagsim.dynamics.integrators import make_stepper
-    from flagsim.hydro import Disk, disk_flux
+    from flagsim.hydro import disk_flux
     from flagsim.run import checkpoint_path
 
-    with h5py.File(f"{run}/result.h5", "r") as f:
-        disk = Disk(
-            np.asarray(f.attrs["flux_disk_center_um"]),
-            np.asarray(f.attrs["flux_disk_normal"]),
-            float(np.ravel(f.attrs["flux_disk_radius_um"])[0]),
-        )
     ckpt = np.load(state_path or checkpoint_path(f"{run}/result.h5"))
     memory = {k[len("stepper_") :]: ckpt[k] for k in ckpt.files if k.startswith("stepper_")}
-
-    def flux(model, state, t):
-        model.energy(state, t)  # leaves the state's loads in the model
-        mu = model.scene.fluid.viscosity
-        return sum(disk_flux(disk, *src, mu) for src in model.sources(state.X))
 
     def trajectory(integrator, dt, precision, refresh, stride):
         config, model, X, D, t0 = _run_state(run, state_path, precision)
         t0 = round(t0 / config.solver.dt) * config.solver.dt  # the run's own steps
+        disk, mu = flux_disk(config, model.scene), model.scene.fluid.viscosity
         stepper = make_stepper(
             integrator, model.scene.eps, config.solver.tolerance, dt, config.solver.block,
             refresh, config.solver.merge,
@@ -638,16 +629,16 @@ def bench_refresh(
         for i in range(round(span / dt)):
             state = stepper(model, state, t0 + i * dt, dt)
             if (i + 1) % stride == 0:
-                fluxes.append(flux(model, state, t0 + (i + 1) * dt))
+                model.energy(state, t0 + (i + 1) * dt)  # leaves the state's loads in the model
+                fluxes.append(sum(disk_flux(disk, *src, mu) for src in model.sources(state.X)))
         wall = time.perf_counter() - start
-        factored = getattr(stepper, "factorizations", 0) - done
-        return np.array(fluxes), state.X, factored, wall, config.solver.dt
+        return np.array(fluxes), state.X, getattr(stepper, "factorizations", 0) - done, wall
 
-    dt = _run_state(run, state_path, None)[0].solver.dt
-    euler, X_euler, _, wall, _ = trajectory("euler", euler_dt, "float64", 1, round(dt / euler_dt))
+    dt = OmegaConf.load(f"{run}/.hydra/config.yaml").solver.dt
+    euler, X_euler, _, wall = trajectory("euler", euler_dt, "float64", 1, round(dt / euler_dt))
     rows = []
     for refresh in refreshes:
-        f, X, factored, wall_i, _ = trajectory("implicit", dt, None, refresh, 1)
+        f, X, factored, wall_i = trajectory("implicit", dt, None, refresh, 1)
         steps = np.arange(1, f.size + 1)  # the state after step k
         kept = steps > skip
         gap = (f - euler)[kept]

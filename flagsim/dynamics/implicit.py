@@ -24,9 +24,10 @@ or a triad has turned by ``max_stale_turn`` rad (at the paper's 5e-6 s and 100 H
 in between are added to it by low-rank (Woodbury) updates.  In contact the operator's age
 shows: nodes in contact keep the lab frame (below), so as the rods spin their stiff
 strains leave the slow manifold in proportion to the turn since the refresh and snap back
-at the next one, a sawtooth in every load-derived quantity (a bundled pair's flux: +3
-um^3/s over 50 steps at the paper's physics, +13 at quick, against forward Euler at a
-converged step; docs/accuracy.md, "A bundle's loads between refreshes").  So in contact the
+at the next one, a sawtooth in every load-derived quantity (a bundled pair's flux: up to
++2.3 um^3/s of 16 over 50 steps at the paper's physics, +12 of 18.5 at quick, against
+forward Euler at a converged step; docs/accuracy.md, "A bundle's loads between
+refreshes").  So in contact the
 step ``sample_lead`` steps before each output frame (``sample_every`` steps) also
 refreshes: the first substep after a refresh overshoots as the strains snap back (-1.1
 um^3/s there at the paper's physics, -1.7 at quick), the next is past it and the drift has
