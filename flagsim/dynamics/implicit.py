@@ -30,7 +30,7 @@ forward Euler at a converged step; docs/accuracy.md, "A bundle's loads between
 refreshes").  So in contact the
 step ``sample_lead`` steps before each output frame (``sample_every`` steps) also
 refreshes: the first substep after a refresh overshoots as the strains snap back (-1.1
-um^3/s there at the paper's physics, -1.7 at quick), the next is past it and the drift has
+um^3/s there at the paper's physics, -0.9 at quick), the next is past it and the drift has
 not built up (-0.6, +0.3), so frames are read two steps after a refresh.
 
 Motor nodes' rows are the identity with their prescribed increment on the right, so the
