@@ -89,7 +89,6 @@ def simulate(
         solver.block,
         solver.refresh,
         solver.merge,
-        sample_every=every,  # in contact, frames are read just after a refresh
     )
     model = Model(scene, solver.precision, backend(solver.backend))
     n_steps = round(config.t_end / dt)

@@ -1,5 +1,6 @@
 """At the extremes a run either gives sensible output or stops with a clear error."""
 
+import itertools
 import math
 from pathlib import Path
 
@@ -179,73 +180,86 @@ def test_every_multi_flagella_experiment_runs_through_first_contact_at_quick(pat
     assert np.isfinite(state.X).all()
 
 
-def test_a_substep_that_overshoots_a_contact_is_rejected_not_left_to_the_guard():
+def test_a_contact_split_between_two_clusters_no_longer_overshoots():
     """Fig. 10's pair at quick (hook 120 nm at a/40), from its state at 0.424 s, where a
-    contact pair split between two implicit clusters overshoots at 0.425 s: accepted, its
-    substeps strained the rod at the contact from 0.02 to 0.27 in four, and the guard stopped
-    the sweep's job there (shear + stretch 82 % of the elastic energy).  Checked here both
-    ways, so that the reproduction cannot silently vanish: with the strain check off the
-    overshoot happens, with it (the default) the first jump is rejected and redone with
-    grown clusters, and the strains stay a rod's (0.02).  (The overlap check, which since
-    session 12 catches it too, is off in both.)"""
+    contact pair split between two implicit clusters overshot at 0.425 s while nodes in
+    contact kept the lab frame and their rod neighbours turned: its substeps strained the rod
+    at the contact from 0.02 to 0.27 in four, and the guard stopped the sweep's job there
+    (shear + stretch 82 % of the elastic energy); the strain-jump check rejected the first
+    jump.  With the contacts taken apart from the co-rotated rod operator the strains stay a
+    rod's (0.02) with the strain-jump and overlap checks both off.  (The checks themselves:
+    `test_a_hook_the_point_motor_shears_is_followed_as_eulers_step_follows_it`,
+    `test_a_substep_that_pushes_new_points_deep_into_contact_is_rejected`.)"""
     from flagsim.dynamics.implicit import LinearlyImplicit
     from flagsim.dynamics.rhs import State
 
     data, cfg, model, memory = _stored_run_state("fig10_quick_overshoot", "resolution=quick")
     dt = cfg.solver.dt
-    largest = {}
-    for jump in (np.inf, LinearlyImplicit().max_strain_jump):
-        stepper = LinearlyImplicit(block=cfg.solver.block, max_strain_jump=jump, max_overlap=1.0)
-        stepper.recall(memory)
-        state, t, largest[jump] = State(data["X"], data["D"], np.zeros((0, 3))), float(data["t"]), 0
-        rejected = stepper.rejected
-        for _ in range(110):
-            state = stepper(model, state, t, dt)
-            t += dt
-            largest[jump] = max(largest[jump], np.abs(model.sigma).max())
-        if np.isfinite(jump):
-            assert stepper.rejected > rejected
-    assert largest[np.inf] > 0.2  # the overshoot, as in the sweep
-    assert min(largest.values()) < 0.025
+    stepper = LinearlyImplicit(block=cfg.solver.block, max_strain_jump=np.inf, max_overlap=1.0)
+    stepper.recall(memory)
+    state, t, largest = State(data["X"], data["D"], np.zeros((0, 3))), float(data["t"]), 0.0
+    rejected = stepper.rejected
+    for _ in range(110):
+        state = stepper(model, state, t, dt)
+        t += dt
+        largest = max(largest, np.abs(model.sigma).max())
+    assert model.contact_pairs > 0 and stepper.rejected == rejected
+    assert largest < 0.025
 
 
-def test_a_strain_that_grows_without_a_zigzag_grows_the_clusters():
+def test_a_strain_astride_two_clusters_no_longer_creeps():
     """Fig. 10's pair at the paper's physics (60 nm hook at a/80, cell body), from its state
-    at 0.51575 s: clusters of 4 blocks there let the strain of a segment astride two clusters
-    grow 5 % a substep, smoothly (no zigzag for the watch, no jump for the strain check), to
-    0.4 by 0.5165 s, where the blow-up guard stopped the run.  With the creep check off that
-    happens again; with it the clusters grow and the strain stays a physical one."""
+    at 0.51575 s: while nodes in contact kept the lab frame and their rod neighbours turned,
+    clusters of 4 blocks there let the strain of a segment astride two clusters grow 5 % a
+    substep, smoothly (no zigzag for the watch, no jump for the strain check), to 0.4 by
+    0.5165 s, where the blow-up guard stopped the run; the creep check grew the clusters.
+    With the contacts taken apart from the co-rotated rod operator the strain stays a rod's
+    with the creep check off and the clusters as they were."""
     from flagsim.dynamics.implicit import LinearlyImplicit
     from flagsim.dynamics.rhs import State
 
     data, cfg, model, memory = _stored_run_state("fig10_paper_creep", "motor.body_radius=1.0")
     dt = cfg.solver.dt
-    largest, blocks = {}, {}
-    for creep in (np.inf, LinearlyImplicit().creep):
-        stepper = LinearlyImplicit(block=cfg.solver.block, merge=cfg.solver.merge, creep=creep)
-        stepper.recall(memory)
-        state, t, largest[creep] = (
-            State(data["X"], data["D"], np.zeros((0, 3))),
-            float(data["t"]),
-            0,
-        )
-        for _ in range(150):
-            state = stepper(model, state, t, dt)
-            t += dt
-            largest[creep] = max(largest[creep], np.abs(model.sigma).max())
-        blocks[creep] = stepper.cluster_blocks
-    assert largest[np.inf] > 0.2  # the runaway, as in the run
-    assert largest[LinearlyImplicit().creep] < 0.05  # a transient, gone within ~10 substeps
-    assert blocks[LinearlyImplicit().creep] > blocks[np.inf] == 4
+    stepper = LinearlyImplicit(block=cfg.solver.block, merge=cfg.solver.merge, creep=np.inf)
+    stepper.recall(memory)
+    state, t, largest = State(data["X"], data["D"], np.zeros((0, 3))), float(data["t"]), 0.0
+    for _ in range(150):
+        state = stepper(model, state, t, dt)
+        t += dt
+        largest = max(largest, np.abs(model.sigma).max())
+    assert model.contact_pairs > 0 and stepper.cluster_blocks == 4
+    assert largest < 0.01
 
 
-def test_a_bundle_frame_is_read_just_after_a_refresh():
-    """Fig. 10's pair at quick, bundled (0.565 s): with the factorization 20 substeps old its
-    flux reads ~4 um^3/s high (nodes in contact keep the lab frame while the rods spin, so
-    their stiff strains drift off the slow manifold as it ages; docs/accuracy.md); refreshed
-    two substeps before the frame (``sample_every``) it reads what a factorization fresh
-    at every substep gives, which is forward Euler's at a converged 2.5e-8 s to 0.3
-    um^3/s from this state (`flagsim-bench refresh`, the docs' table)."""
+def test_a_strain_growing_a_few_percent_a_substep_is_caught_as_a_creep():
+    """The creep check on the run that needed it (Fig. 10's pair at the paper's physics,
+    0.5158 s: one segment's strain 0.012 -> 0.078 in 35 substeps, 5 % a substep): caught
+    after ``wobble_steps`` substeps of it; a rod relaxing (strain falling), a strain rising
+    1 % a substep, or one below ``creep_floor`` are not."""
+    from flagsim.dynamics.implicit import LinearlyImplicit
+
+    def caught(strains):
+        stepper = LinearlyImplicit()
+        return [stepper._creeping(a, b) for a, b in itertools.pairwise(strains)]
+
+    creep = LinearlyImplicit().wobble_steps
+    run = 0.012 * 1.054 ** np.arange(36)
+    assert run[-1] > 0.075 and any(caught(run))
+    first = caught(run).index(True)
+    assert run[first + 1] < 0.05 and first + 1 >= creep
+    assert not any(caught(run[::-1]))
+    assert not any(caught(0.03 * 1.01 ** np.arange(36)))
+    assert not any(caught(0.001 * 1.05 ** np.arange(36)))
+
+
+def test_a_bundles_loads_show_no_sawtooth_between_refreshes():
+    """Fig. 10's pair at quick, bundled (0.565 s): with the factorization up to 20 substeps
+    old the flux follows the one of a factorization fresh at every substep, which is forward
+    Euler's at a converged 2.5e-8 s to 0.3 um^3/s from this state (`flagsim-bench refresh`,
+    docs/accuracy.md).  While nodes in contact kept the lab frame with their rod blocks
+    (before the contacts were taken apart from the co-rotated rod operator) their stiff
+    strains drifted off the slow manifold as the rods spun: 20 substeps after a refresh the
+    flux read ~4 um^3/s high."""
     from flagsim.config.build import flux_disk
     from flagsim.dynamics.implicit import LinearlyImplicit
     from flagsim.dynamics.rhs import State
@@ -254,21 +268,18 @@ def test_a_bundle_frame_is_read_just_after_a_refresh():
     data, cfg, model, memory = _stored_run_state("fig10_quick_bundle", "motor.body_radius=1.0")
     disk, mu, dt = flux_disk(cfg, model.scene), model.scene.fluid.viscosity, cfg.solver.dt
     flux = {}
-    for refresh, sample_every in ((20, 0), (20, 20), (1, 0)):
-        stepper = LinearlyImplicit(
-            block=cfg.solver.block, merge=cfg.solver.merge, refresh=refresh,
-            sample_every=sample_every,
-        )  # fmt: skip
+    for refresh in (20, 1):
+        stepper = LinearlyImplicit(block=cfg.solver.block, merge=cfg.solver.merge, refresh=refresh)
         stepper.recall(memory)
         state, t = State(data["X"], data["D"], np.zeros((0, 3))), float(data["t"])
+        flux[refresh] = []
         for _ in range(20):
             state = stepper(model, state, t, dt)
             t += dt
-        model.energy(state, t)
-        flux[refresh, sample_every] = sum(disk_flux(disk, *s, mu) for s in model.sources(state.X))
-    fresh = flux[1, 0]
-    assert flux[20, 0] - fresh > 2.0  # the aged operator's bias
-    assert abs(flux[20, 20] - fresh) < 0.5
+            model.energy(state, t)
+            flux[refresh].append(sum(disk_flux(disk, *s, mu) for s in model.sources(state.X)))
+        assert model.contact_pairs > 0
+    assert np.abs(np.subtract(flux[20], flux[1])).max() < 0.5
 
 
 def _stored_run_state(name: str, *more: str):
@@ -325,41 +336,57 @@ def test_a_substep_that_brings_many_shallow_new_contacts_is_rejected():
     assert summed[LinearlyImplicit().max_overlap] < 0.1
 
 
-def test_a_substep_that_pushes_new_points_deep_into_contact_is_rejected():
-    """Fig. 12's bundle at the paper's physics, from its state at 1.335 s: there one 5 us
-    substep brought a new stretch of two flagella together, 121 new point pairs within D_m
-    and down to 80 % inside it, which stopped the run on the guard (shear + stretch half the
-    elastic energy).  With the overlap check off (and the strain-jump check, which catches
-    it too) that happens again; with it (the default) that substep is rejected and retried
-    shorter, and no pair of points of two flagella comes closer than 0.9 D_m."""
+def test_new_points_of_a_bundle_no_longer_come_deep_into_contact_in_one_substep():
+    """Fig. 12's bundle at the paper's physics (point motor), from its state at 1.335 s:
+    there, while nodes in contact kept the lab frame and their rod neighbours turned, one
+    5 us substep brought a new stretch of two flagella together, 121 new point pairs within
+    D_m and down to 80 % inside it, which stopped the run on the guard; the overlap check
+    rejected that substep.  With the contacts taken apart from the co-rotated rod operator,
+    with the overlap and strain-jump checks off, no pair of points of two flagella comes
+    closer than 0.9 D_m."""
     from flagsim.dynamics.implicit import LinearlyImplicit
     from flagsim.dynamics.rhs import State
     from flagsim.kernels.contact import close_pairs
 
     data, cfg, model, memory = _stored_run_state("fig12_new_contact_overshoot")
     sc, dt = model.scene, cfg.solver.dt
-    closest = {}
-    for overlap in (1.0, LinearlyImplicit().max_overlap):  # 1: no depth is too deep
-        stepper = LinearlyImplicit(  # the strain-jump check, which also catches it, off
-            block=cfg.solver.block,
-            merge=cfg.solver.merge,
-            max_overlap=overlap,
-            max_strain_jump=np.inf,
-        )
-        stepper.recall(memory)
-        state, t, rejected = (
-            State(data["X"], data["D"], np.zeros((0, 3))),
-            float(data["t"]),
-            stepper.rejected,
-        )
-        closest[overlap] = sc.contact.distance
-        for _ in range(102):
-            state = stepper(model, state, t, dt)
-            t += dt
-            pairs = close_pairs(state.X, sc.owner, sc.contact.distance)
-            d = np.linalg.norm(state.X[pairs[:, 0]] - state.X[pairs[:, 1]], axis=1)
-            closest[overlap] = min(closest[overlap], d.min(initial=np.inf))
-        if overlap < 1:
-            assert stepper.rejected > rejected
-    assert closest[1.0] < 0.85 * sc.contact.distance  # the overshoot, as in the run
-    assert closest[LinearlyImplicit().max_overlap] >= 0.9 * sc.contact.distance
+    stepper = LinearlyImplicit(
+        block=cfg.solver.block, merge=cfg.solver.merge, max_overlap=1.0, max_strain_jump=np.inf
+    )
+    stepper.recall(memory)
+    state, t, closest = State(data["X"], data["D"], np.zeros((0, 3))), float(data["t"]), np.inf
+    for _ in range(102):
+        state = stepper(model, state, t, dt)
+        t += dt
+        pairs = close_pairs(state.X, sc.owner, sc.contact.distance)
+        d = np.linalg.norm(state.X[pairs[:, 0]] - state.X[pairs[:, 1]], axis=1)
+        closest = min(closest, d.min(initial=np.inf))
+    assert closest >= 0.9 * sc.contact.distance
+
+
+def test_a_substep_that_pushes_new_points_deep_into_contact_is_rejected():
+    """The overlap check on two rods: a substep that brings points of the second within D_m
+    of the first, one pair 20 % inside it, or several whose depths add to more than 0.1 D_m,
+    is rejected; one new pair 5 % inside, or a pair already in contact pressed deeper, is
+    not (contacts under load sit within 0.5 % of D_m)."""
+    from flagsim.config.build import build_scene_from, to_config
+    from flagsim.dynamics.implicit import LinearlyImplicit
+    from flagsim.dynamics.rhs import Model, State
+
+    short = {"flagellum": {"filament": {"length": 2.94}}, "discretization": {"ds": 0.1}}
+    model = Model(build_scene_from(to_config({**short, "scene": {"layout": "parallel"}})))
+    sc, stepper, state = model.scene, LinearlyImplicit(), model.initial_state()
+    dm, first, second = sc.contact.distance, 20, sc.offsets[1] + 20
+
+    def moved(depths, start=state):
+        X = start.X.copy()
+        for k, depth in enumerate(depths):  # node second + k placed this deep by first + k
+            e = X[second + k] - X[first + k]
+            X[second + k] = X[first + k] + (1.0 - depth) * dm * e / np.linalg.norm(e)
+        return State(X, state.D, state.P)
+
+    assert stepper._overlapping(model, state, moved([0.2]))
+    assert stepper._overlapping(model, state, moved([0.04, 0.04, 0.04]))
+    assert not stepper._overlapping(model, state, moved([0.05]))
+    touching = moved([0.0])
+    assert not stepper._overlapping(model, touching, moved([0.08], touching))

@@ -386,7 +386,7 @@ def implicit_step_map(model, X: np.ndarray, D: np.ndarray, t: float, dt: float, 
         rhs = dt * np.hstack([V, W])
         nodes, motor = model.motor_increments(t, t + dt)
         rhs[nodes] = motor
-        dq = stepper._lu.solve(rhs.ravel()).reshape(-1, 6)
+        dq = stepper._apply_inverse(model, y, rhs)
         return _moved(model, y, dq, dt, U, t + dt)
 
     return step
@@ -598,13 +598,12 @@ def bench_refresh(
     its memory recalled, for ``span`` s from the run's checkpoint (or ``state_path``) at
     each factorization age limit of ``refreshes`` (steps between refreshes), against forward
     Euler at ``euler_dt`` s (float64 sums) at the same times: its mean, its mean gap to
-    Euler's over all steps, one and two steps after and on the step before a scheduled
-    refresh (two after: where a frame in contact is read, LinearlyImplicit.sample_lead), its
+    Euler's over all steps, one step after and on the step before a scheduled refresh, its
     largest gap, and the largest distance of a node from Euler's at the end (um); the
     first ``skip`` steps, where a stored state (a checkpoint falls just before a refresh)
     snaps back to the slow manifold, left out of the flux columns.  In a bundle the
-    factorization's age shows as a sawtooth (docs/accuracy.md, "A bundle's loads between
-    refreshes")."""
+    factorization's age showed as a sawtooth until the contacts were taken apart from the
+    co-rotated rod operator (docs/accuracy.md, "A bundle's loads between refreshes")."""
     from omegaconf import OmegaConf
 
     from flagsim.config.build import flux_disk
@@ -644,14 +643,13 @@ def bench_refresh(
         kept = steps > skip
         gap = (f - euler)[kept]
         after = steps[kept] % refresh == 1 % refresh
-        two_after, before = steps[kept] % refresh == 2 % refresh, steps[kept] % refresh == 0
+        before = steps[kept] % refresh == 0
         rows.append(
             {
                 "stepper": f"implicit {dt:g} s, refresh {refresh}",
                 "mean_flux": round(float(f[kept].mean()), 2),
                 "gap_mean": round(float(gap.mean()), 2),
                 "gap_after_refresh": round(float(gap[after].mean()), 2),
-                "gap_two_after": round(float(gap[two_after].mean()), 2),  # what frames read
                 "gap_before_refresh": round(float(gap[before].mean()), 2),
                 "largest_gap": round(float(np.abs(gap).max()), 2),
                 "node_gap_um": float(f"{np.linalg.norm(X - X_euler, axis=1).max():.2g}"),

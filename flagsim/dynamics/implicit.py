@@ -18,20 +18,13 @@ flagella 0.17 um apart go unstable at 1e-5 s.  The far field and everything slow
 explicit, in f.  The step is first order whatever J and M_c are (a W-method), so the
 Jacobian and its factorization (cluster by cluster, :class:`ClusterLU`) are reused for
 ``refresh`` steps, turned with each
-node's triad in between (co-rotation, below), and refreshed early when the substep changes
-or a triad has turned by ``max_stale_turn`` rad (at the paper's 5e-6 s and 100 Hz, the
-50 steps between refreshes turn 0.16 rad: the schedule comes first); contacts that come
-in between are added to it by low-rank (Woodbury) updates.  In contact the operator's age
-shows: nodes in contact keep the lab frame (below), so as the rods spin their stiff
-strains leave the slow manifold in proportion to the turn since the refresh and snap back
-at the next one, a sawtooth in every load-derived quantity (a bundled pair's flux: up to
-+2.3 um^3/s of 16 over 50 steps at the paper's physics, +12 of 18.5 at quick, against
-forward Euler at a converged step; docs/accuracy.md, "A bundle's loads between
-refreshes").  So in contact the
-step ``sample_lead`` steps before each output frame (``sample_every`` steps) also
-refreshes: the first substep after a refresh overshoots as the strains snap back (-1.1
-um^3/s there at the paper's physics, -0.9 at quick), the next is past it and the drift has
-not built up (-0.6, +0.3), so frames are read two steps after a refresh.
+node's triad in between (co-rotation, :meth:`LinearlyImplicit._apply_inverse`), and
+refreshed early when the substep changes or a triad has turned by ``max_stale_turn`` rad
+(at the paper's 5e-6 s and 100 Hz, the 50 steps between refreshes turn 0.16 rad: the
+schedule comes first).  The contacts are not in the factorization: their normal stiffness
+is taken at every substep, along its lab-frame line of centres, by low-rank (Woodbury)
+terms on the co-rotated rod operator (:class:`ContactBasis`), so the operator does not go
+stale in a bundle either (docs/accuracy.md, "A bundle's loads between refreshes").
 
 Motor nodes' rows are the identity with their prescribed increment on the right, so the
 motor turns exactly and its neighbours respond to it implicitly; the triads turn by the
@@ -211,40 +204,65 @@ class ClusterLU:
         return y.reshape(b.shape)
 
 
-class ContactTerms:
-    """Contact terms U V^T added to a factored A since its factorization, taken by the
-    Woodbury identity: (A + U V^T)^-1 b = x - Z C^-1 V^T x, x = A^-1 b, Z = A^-1 U, C = I + V^T
-    Z.  A term's row of V^T is a unit force on at most two nodes, so it is kept as six (dof,
-    value) pairs; Z fills a buffer of ``cap`` columns and C gains only its new rows and
-    columns: a term costs O(terms) a substep once solved (dense rows, O(terms x 6N) each,
-    were ~6 % of the wall of Fig. 8's tight bundle)."""
+class ContactBasis:
+    """The contacts' normal stiffness on a factored rod operator B (no contacts in it), by
+    the Woodbury identity in the basis of the translational dofs of the nodes they touch.
 
-    def __init__(self, n_dofs: int, cap: int):
-        self.terms = 0
-        self._dof = np.zeros((cap, 6), dtype=np.int64)
-        self._val = np.zeros((cap, 6))
-        self._Z = np.empty((n_dofs, cap))
-        self._C = np.eye(cap)
-        self._C_inv = np.zeros((0, 0))
+    A contact term t is a force along d_t on at most two nodes (a pair within one cluster:
+    +e, -e; else each point alone, e), of stiffness k_t, so A = B + h M_c P^T K P with P the
+    basis dofs and K = sum_t k_t a_t a_t^T (a_t: d_t in the basis).  With Y = B^-1 h M_c P^T,
+    one column per basis dof (:meth:`add`, solved once, when a node first touches), A^-1 b =
+    y - Y_a (I + K S)^-1 K y_a, y = B^-1 b, S = P Y, over the basis nodes the terms touch
+    now: K is rebuilt every substep, in each node's frame of the factorization, so the
+    contacts stay along the lab-frame line of centres while the operator turns with the
+    rods (:meth:`LinearlyImplicit._apply_inverse`)."""
 
-    def add(self, dof: np.ndarray, val: np.ndarray, Z: np.ndarray) -> None:
-        """Take terms with V rows (dof, val) (k, 6) and solved columns Z = A^-1 U (6N, k)."""
-        m, n = self.terms, self.terms + dof.shape[0]
-        self._dof[m:n], self._val[m:n], self._Z[:, m:n] = dof, val, Z
-        self._C[m:n, :n] += self._v_times(m, n, self._Z[:, :n])
-        self._C[:m, m:n] += self._v_times(0, m, Z)
-        self.terms = n
-        self._C_inv = np.linalg.inv(self._C[:n, :n])
+    def __init__(self, n_nodes: int):
+        self.size = 0
+        self._index = np.full(n_nodes, -1, dtype=np.int64)  # each node's place in the basis
+        self._Yt = np.empty((0, 6 * n_nodes))  # Y^T: a node's columns are contiguous
 
-    def _v_times(self, lo: int, hi: int, Z: np.ndarray) -> np.ndarray:
-        """Rows lo:hi of V^T times Z."""
-        return np.einsum("qe,qec->qc", self._val[lo:hi], Z[self._dof[lo:hi]])
+    def missing(self, nodes: np.ndarray) -> np.ndarray:
+        """The nodes of ``nodes`` (any shape, -1 none) not in the basis yet, once each."""
+        nodes = np.unique(nodes[nodes >= 0])
+        return nodes[self._index[nodes] < 0]
 
-    def correct(self, x: np.ndarray) -> None:
-        """x <- x - Z C^-1 V^T x, in place."""
-        n = self.terms
-        w = (self._val[:n] * x[self._dof[:n]]).sum(axis=1)
-        x -= self._Z[:, :n] @ (self._C_inv @ w)
+    def add(self, nodes: np.ndarray, Y: np.ndarray) -> None:
+        """Take nodes (m,) with their columns Y = B^-1 h M_c e (6N, 3m), axis by axis."""
+        m, n = self.size, self.size + nodes.size
+        if 3 * n > self._Yt.shape[0]:  # room for twice as many, so growing is rare
+            grown = np.empty((6 * n, self._Yt.shape[1]))
+            grown[: 3 * m] = self._Yt[: 3 * m]
+            self._Yt = grown
+        self._index[nodes] = np.arange(m, n)
+        self._Yt[3 * m : 3 * n] = Y.T
+        self.size = n
+
+    def correct(self, y: np.ndarray, nodes: np.ndarray, dirs: np.ndarray, k: np.ndarray) -> None:
+        """y <- A^-1 b from y = B^-1 b (6N,), in place, for terms on ``nodes`` (T, 2) (-1
+        none) along ``dirs`` (T, 2, 3) (the basis' frames) of stiffness h-free ``k`` (T,).
+
+        In the terms' own space: with G (3n x T) the terms' directions on the n basis nodes
+        they touch (six entries a column), C = I + G^T S G K (T x T), S = P Y over those
+        nodes, and y -= Y G K C^-1 G^T y_a: a bundle's hundreds of pairs cost a T x T solve
+        and one sweep of Y a substep."""
+        if not k.size:
+            return
+        on = nodes >= 0
+        active, local = np.unique(nodes[on], return_inverse=True)
+        place = np.zeros(nodes.shape, dtype=np.int64)
+        place[on] = local
+        idx = (3 * place[:, :, None] + np.arange(3)).reshape(-1, 6)  # into the 3n entries
+        val = np.where(on[:, :, None], dirs, 0.0).reshape(-1, 6)
+        cols = (3 * self._index[active][:, None] + np.arange(3)).ravel()
+        rows = (6 * active[:, None] + np.arange(3)).ravel()
+        S = self._Yt[np.ix_(cols, rows)].T  # S[r, c] = Y[rows[r], cols[c]]
+        SG = np.einsum("rte,te->rt", S[:, idx], val)
+        C = np.eye(k.size) + np.einsum("te,tes->ts", val, SG[idx]) * k
+        v = np.linalg.solve(C, (val * y[rows][idx]).sum(axis=1))
+        z = np.zeros(self._Yt.shape[0])
+        np.add.at(z, cols[idx], val * (k * v)[:, None])
+        y -= z[: 3 * self.size] @ self._Yt[: 3 * self.size]
 
 
 def _factor_dense(flat: np.ndarray, q: int) -> np.ndarray:
@@ -274,6 +292,10 @@ class LinearlyImplicit:
     clusters held at 4 blocks shortened the substep to 6e-7 s (1489 substeps in 2 ms of
     5e-6 s), held at 8 to 8e-8 s on one trajectory (1020), grown from 4 to 16 they took 454
     (docs/stability.md, "Clusters in a bundle"); grown, they stay (:meth:`_remedy`).
+    Contacts since a refresh are taken by :class:`ContactBasis`, up to ``max_contact_nodes``
+    nodes more than with its first contacts (then a refresh), a pair's term fading out
+    between D_m and ``contact_hold`` x D_m
+    (:meth:`_contact_terms`).
     ``h`` (s) is the substep in force (inf: the loop's dt) and ``cluster_blocks`` the blocks
     a cluster may hold now.  Counters of the run (kept in checkpoints with ``h``: a resumed
     run counts on): ``accepted`` and ``rejected`` substeps and ``factorizations``.
@@ -286,7 +308,8 @@ class LinearlyImplicit:
         reach: float = 3.0,
         merge: int = 16,
         first_merge: int = 4,
-        max_update: int = 96,
+        max_contact_nodes: int = 256,
+        contact_hold: float = 1.001,
         max_move: float = 2.0,
         max_turn: float = 1.0,
         max_strain_jump: float = 0.01,
@@ -298,8 +321,6 @@ class LinearlyImplicit:
         creep: float = 0.02,
         creep_floor: float = 0.02,
         hold: int = 1000,
-        sample_every: int = 0,
-        sample_lead: int = 2,
     ):
         self.block = block
         self.refresh = refresh
@@ -307,7 +328,8 @@ class LinearlyImplicit:
         self.merge = merge
         self.first_merge = min(first_merge, merge)
         self.cluster_blocks = self.first_merge  # blocks a cluster may hold now
-        self.max_update = max_update
+        self.max_contact_nodes = max_contact_nodes
+        self.contact_hold = contact_hold
         self.max_move = max_move
         self.max_turn = max_turn
         self.max_strain_jump = max_strain_jump
@@ -319,8 +341,6 @@ class LinearlyImplicit:
         self.creep = creep
         self.creep_floor = creep_floor
         self.hold = hold
-        self.sample_every = sample_every
-        self.sample_lead = sample_lead
         self.h = math.inf
         self._held_for = 0  # accepted substeps at a shortened h
         self._rate = None  # the last substep's point velocities (N, 3), um/s
@@ -349,8 +369,8 @@ class LinearlyImplicit:
         members, cstart = clusters(sc, state.X, self.block, self.reach * sc.eps, cap)
         cluster = np.empty(sc.n_nodes, dtype=np.int64)
         cluster[members] = np.repeat(np.arange(cstart.size - 1), np.diff(cstart))
-        J = model.load_jacobian(state)
-        xstart, xcol, xblock = _contact_cross_blocks(model, state.X, cluster)
+        self._X_factored, self._source_factored = state.X.copy(), model.source_table(state.X)
+        J = model.load_jacobian(state, contacts=False)  # contacts: ContactBasis
         sizes = 6 * np.diff(cstart)
         offset = np.concatenate([[0], np.cumsum(sizes**2)]).astype(np.int64)
         blocks = self._scratch("blocks", offset[-1], model.precision)
@@ -361,13 +381,10 @@ class LinearlyImplicit:
             cstart,
             sc.owner,
             J,
-            xstart,
-            xcol,
-            xblock,
             self._slip,
             self._held,
             h,
-            model.source_table(state.X),
+            self._source_factored,
             sc.fluid.viscosity,
             offset,
             blocks,
@@ -375,13 +392,11 @@ class LinearlyImplicit:
         )
         self.factorizations += 1
         self._h_factored = h
-        self._covered = np.zeros(sc.n_nodes, dtype=bool)
-        self._covered[model.pairs.ravel()] = True
         self._D_factored = state.D.copy()
         self._cluster_of = (members, cstart, cluster)
-        self._pairs_factored = np.unique(_pair_keys(model.pairs, sc.n_nodes))
-        self._update = None  # rank-one terms for contacts since the factorization
-        self._pending = None  # this substep's new terms (V rows, U columns), not yet solved
+        self._basis = ContactBasis(sc.n_nodes)
+        self._basis_start = -1  # nodes in the basis with its first contacts
+        self._pairs = model.pairs.copy()  # every contact pair since the factorization
         try:
             self._lu = ClusterLU(blocks, offset, *coupling, members, cstart)
         except np.linalg.LinAlgError:  # exactly singular: a failed step
@@ -408,109 +423,119 @@ class LinearlyImplicit:
         cos = (np.einsum("nij,nij->n", state.D, self._D_factored) - 1.0) / 2.0
         return cos.min(initial=1.0) < math.cos(self.max_stale_turn)
 
-    def _sampled_soon(self, step: int) -> bool:
-        """Whether a state read every ``sample_every`` steps comes ``sample_lead`` steps
-        after this one while nodes are in contact: refreshed now, it is read past the
-        refresh's overshoot and before the drift (module docstring)."""
-        if not self.sample_every or (step + self.sample_lead) % self.sample_every:
-            return False
-        return self._lu is not None and bool(self._covered.any())
+    def _contact_terms(self, model: Model, state: State):
+        """The contact pairs as terms (nodes (T, 2), -1 none; lab-frame directions (T, 2, 3)
+        now; stiffness (T,)): the normal stiffness C_s w / D_m along the line of centres,
+        which resists approach (the transverse part, the force turning with the pair, is
+        positive and stays explicit).
 
-    def _cover(self, model: Model, state: State, h: float, new: np.ndarray) -> None:
-        """Add the normal stiffness of the contact pairs ``new`` (P, 2) that came since the
-        factorization, as the factorization itself would: for a pair within one cluster
-        J gains -k w w^T, w = (e at i, -e at j), and A the rank-one term h k (M_c w) w^T;
-        for a pair across clusters, each point's own block gains -k e e^T (two terms).  The
-        solve takes them by the Woodbury identity.  In Fig. 8's tight bundle (0.545 s,
-        clusters of 16 blocks) new pairs come most steps, ~1.3 terms a step; a refresh there
-        costs ~1 s, the terms of a step a few more columns in the substep's own solve (one
-        sweep of the factors for all) when they come and nothing after.  Past
-        ``max_update`` terms, a refresh instead (at 24, 21 of 29 refreshes in 400 steps).
-        """
+        A pair within one cluster is one term (e at i, -e at j), so its relative motion is
+        implicit exactly; across clusters each point alone (e on each), whose rate for the
+        pair's relative motion is above the true one (the two points' mobilities nearly
+        cancel in it; docs/stability.md), and so stable.  Motor nodes, whose rows are their
+        prescribed motion, take none.  A pair that has left D_m since the factorization
+        keeps a term that fades to nothing at ``contact_hold`` x D_m: a pair at the edge of
+        D_m, in and out from substep to substep, switched its term on and off with it, and
+        the operator flickering so grew a zigzag beside Fig. 8's first contact at quick
+        (0.2054 s) until a substep was rejected.  The fade is short because stiffness where
+        there is no force is a wrong Jacobian, and in a bundle, where many pairs sit just
+        outside D_m, it shows: faded to 1.01 D_m the nodes of Fig. 10's bundled pair ended
+        5x further from a converged Euler's (docs/accuracy.md)."""
+        sc = model.scene
+        dm = sc.contact.distance
+        if self._pairs.shape[0]:
+            i, j = self._pairs.T
+            near = np.linalg.norm(state.X[i] - state.X[j], axis=1) < self.contact_hold * dm
+            self._pairs = np.unique(np.concatenate([self._pairs[near], model.pairs]), axis=0)
+        else:
+            self._pairs = model.pairs
+        i, j = self._pairs.T
+        cluster = self._cluster_of[2]
+        e = state.X[i] - state.X[j]
+        d = np.linalg.norm(e, axis=1)
+        e /= d[:, None]
+        fade = np.clip((self.contact_hold - d / dm) / (self.contact_hold - 1.0), 0.0, 1.0)
+        k = sc.contact.stiffness * 0.5 * (sc.ds_node[i] + sc.ds_node[j]) / dm * fade
+        hi, hj = self._held[i], self._held[j]
+        pair = (cluster[i] == cluster[j]) & ~hi & ~hj
+        alone_i, alone_j = ~pair & ~hi, ~pair & ~hj
+        none, zero = np.full(i.size, -1), np.zeros_like(e)
+        kinds = (
+            ((i, j), (e, -e), pair),
+            ((i, none), (e, zero), alone_i),
+            ((j, none), (e, zero), alone_j),
+        )
+        nodes = np.concatenate([np.stack(n, 1)[w] for n, _, w in kinds])
+        dirs = np.concatenate([np.stack(v, 1)[w] for _, v, w in kinds])
+        return nodes, dirs, np.concatenate([k[w] for *_, w in kinds])
+
+    def _basis_columns(self, model: Model, new: np.ndarray) -> np.ndarray:
+        """h (M_c + slip) e_a at the factorization's positions for each of the three axes a
+        of each node of ``new`` (6N, 3 new.size), the right-hand sides of ContactBasis.add."""
         sc = model.scene
         members, cstart, cluster = self._cluster_of
-        i, j = new[~(self._held[new[:, 0]] | self._held[new[:, 1]])].T
-        e = state.X[i] - state.X[j]
-        e /= np.linalg.norm(e, axis=1)[:, None]
-        k = sc.contact.stiffness * 0.5 * (sc.ds_node[i] + sc.ds_node[j]) / sc.contact.distance
-        # a pair within a cluster is one term (forces e at i, -e at j), across two (e on each)
-        same, apart = cluster[i] == cluster[j], cluster[i] != cluster[j]
-        none, zero = np.full(apart.sum(), -1), np.zeros((apart.sum(), 3))
-        nodes = np.concatenate(  # (terms, 2): the nodes a term's force acts on, -1 none
-            [np.stack(p, 1) for p in ((i[same], j[same]), (i[apart], none), (j[apart], none))]
-        )
-        dirs = np.concatenate(  # (terms, 2, 3): its direction on each
-            [np.stack(p, 1) for p in ((e[same], -e[same]), (e[apart], zero), (e[apart], zero))]
-        )
-        ks = np.concatenate([k[same], k[apart], k[apart]])
-        old = 0 if self._update is None else self._update.terms
-        if old + ks.size > self.max_update:
-            self._factor(model, state, h)
-            return
-        self._covered[new.ravel()] = True
-        self._pairs_factored = np.union1d(self._pairs_factored, _pair_keys(new, sc.n_nodes))
-        if not ks.size:
-            return
-        dof = np.zeros((ks.size, 6), dtype=np.int64)  # each term's row of V, sparse
-        val = np.zeros((ks.size, 6))
-        for p in range(2):
-            on = nodes[:, p] >= 0
-            dof[on, 3 * p : 3 * p + 3] = 6 * nodes[on, p, None] + np.arange(3)
-            val[on, 3 * p : 3 * p + 3] = dirs[on, p]
-        U = np.zeros((6 * sc.n_nodes, ks.size))
+        nodes = np.stack([np.repeat(new, 3), np.full(3 * new.size, -1)], 1)
+        dirs = np.zeros((3 * new.size, 2, 3))
+        dirs[:, 0] = np.tile(np.eye(3), (new.size, 1))
+        U = np.zeros((6 * sc.n_nodes, 3 * new.size))
         contact_columns(
-            state.X, members, cstart, cluster, self._held, self._slip, nodes, dirs, h * ks,
-            model.source_table(state.X), sc.fluid.viscosity, U,
+            self._X_factored, members, cstart, cluster, self._held, self._slip, nodes, dirs,
+            np.full(3 * new.size, self._h_factored), self._source_factored, sc.fluid.viscosity, U,
         )  # fmt: skip
-        self._pending = (dof, val, U)  # solved with the substep's right-hand side (_solve)
+        return U
 
-    def _apply_inverse(self, D: np.ndarray, ref: np.ndarray, b: np.ndarray) -> np.ndarray:
-        """(R (I - h M_c J)_factored^-1 R^T) b for b (6N,) or (6N, k), R each node's turn
-        since then."""
-        cols = b.reshape(b.shape[0], -1).T
-        local = np.stack([corotate(D, ref, c.reshape(-1, 6), True).ravel() for c in cols], 1)
-        x = self._lu.solve(local)
-        out = [corotate(D, ref, c.reshape(-1, 6), False).ravel() for c in x.T]
-        return np.stack(out, axis=1).reshape(b.shape)
+    def _apply_inverse(self, model: Model, state: State, rhs: np.ndarray) -> np.ndarray:
+        """A^-1 rhs (N, 6) for the operator of ``state``: the factored rod operator turned
+        with each node's triad (co-rotation), the contacts of the last loads along their
+        lab-frame directions (ContactBasis).
+
+        Within one rod loads and mobility turn with its nodes: with R_k = D_k^T D_k(factored)
+        each node's turn since the factorization, B_now^-1 ~ R B_factored^-1 R^T, and the
+        spinning rod's operator follows it between refreshes.  A contact's stiffness does not
+        turn with either rod (it lies along the line between two rods' points, each rod
+        spinning about its own axis): turned with the triads it would be off by the angle
+        turned since the factorization (0.16 rad at 100 Hz over 50 steps of 5 us), at
+        stiffness x step ~ 100, which drove Fig. 8's bundle unstable; and kept in the lab
+        frame with its nodes' rod blocks (session 16) it left their stiff strains off the
+        slow manifold in proportion to that angle, a sawtooth in the loads between
+        refreshes (docs/accuracy.md).  So the contacts are taken apart from the rod's
+        operator, by the Woodbury identity, in each node's frame of the factorization."""
+        nodes, dirs, k = self._contact_terms(model, state)
+        new = self._basis.missing(nodes)
+        grown = self._basis.size + new.size - self._basis_start
+        if self._basis_start >= 0 and grown > self.max_contact_nodes:
+            self._factor(model, state, self._h_factored)
+            if self._lu is None:
+                return None
+            nodes, dirs, k = self._contact_terms(model, state)  # the clusters changed
+            new = self._basis.missing(nodes)
+        D, ref = state.D, self._D_factored
+        b = corotate(D, ref, rhs, True).reshape(-1, 1)
+        if new.size:  # the new basis columns in the same solve: the factors read once for all
+            b = np.hstack([b, self._basis_columns(model, new)])
+        y = self._lu.solve(b)
+        if new.size:
+            self._basis.add(new, y[:, 1:])
+            if self._basis_start < 0:  # the first contacts after a refresh
+                self._basis_start = self._basis.size
+        x = y[:, 0]
+        # each term's directions in its nodes' frames of the factorization: R_k^T d
+        turned = np.einsum("tpji,tpjk,tpk->tpi", ref[nodes], D[nodes], dirs)
+        self._basis.correct(x, nodes, turned, k)
+        return corotate(D, ref, x.reshape(-1, 6), False)
 
     def _solve(self, model: Model, state: State, t: float, h: float, scheduled: bool):
         """Increments (N, 6) and tracer velocities of one substep, or None if it fails."""
         V, W, U = model.rates(state, t)
         if self._stale(state, h, scheduled):
             self._factor(model, state, h)
-        elif model.pairs.shape[0]:
-            new = new_pairs(model.pairs, self._pairs_factored, model.scene.n_nodes)
-            if new.shape[0]:
-                self._cover(model, state, h, new)
         if self._lu is None:
             return None, U
-        # Co-rotation: each node's triad has turned by R_k = D_k^T D_k(factored) since the
-        # factorization, and within one rod loads and mobility turn with its nodes, so
-        # (I - h A_now)^-1 ~ R (I - h A_factored)^-1 R^T: the spinning rod's operator
-        # follows it between refreshes.  A contact's stiffness does not turn with either
-        # rod: it lies along the line between two rods' points, and each rod spins about its
-        # own axis.  Turned with the triads it is off by the angle turned since the
-        # factorization (0.16 rad at 100 Hz over 50 steps of 5 us), at stiffness x step ~ 100,
-        # and that drove Fig. 8's bundle unstable; so nodes in contact keep the lab frame.
         rhs = h * np.hstack([V, W])
         nodes, motor = model.motor_increments(t, t + h)
         rhs[nodes] = motor
-        ref = np.where(self._covered[:, None, None], state.D, self._D_factored)
-        # new contacts' columns in the same solve: the factors are read once for all
-        b = rhs.reshape(-1, 1)
-        if self._pending is not None:
-            b = np.hstack([b, self._pending[2]])
-        y = self._apply_inverse(state.D, ref, b)
-        x = y[:, 0]
-        if self._pending is not None:
-            if self._update is None:
-                self._update = ContactTerms(x.size, self.max_update)
-            self._update.add(*self._pending[:2], y[:, 1:])
-            self._pending = None
-        if self._update is not None:
-            self._update.correct(x)
-        dq = x.reshape(-1, 6)
-        return (dq if self._acceptable(dq, model) else None), U
+        dq = self._apply_inverse(model, state, rhs)
+        return (dq if dq is not None and self._acceptable(dq, model) else None), U
 
     def _acceptable(self, dq: np.ndarray, model: Model) -> bool:
         if not np.isfinite(dq).all():
@@ -682,7 +707,7 @@ class LinearlyImplicit:
         # Refreshes fall on whole multiples of `refresh` steps (and on events), so a run
         # resumed from a checkpoint on such a multiple factors where the uninterrupted run did.
         step = round(t / dt)
-        scheduled = step % self.refresh == 0 or self._sampled_soon(step)
+        scheduled = step % self.refresh == 0
         self.h = min(self.h, dt)
         while t < t_end - 1e-9 * dt:
             # the last substep lands on t_end; one that rounding alone makes shorter than
@@ -719,35 +744,3 @@ def _moved(model: Model, state: State, dq: np.ndarray, h: float, U, t1: float) -
     new = State(state.X + dq[:, :3], D, state.P + h * U)
     model.constrain(new, t1)
     return new
-
-
-def _pair_keys(pairs: np.ndarray, n: int) -> np.ndarray:
-    """Integer keys i n + j of point pairs (P, 2), in their order."""
-    return pairs[:, 0] * n + pairs[:, 1]
-
-
-def new_pairs(pairs: np.ndarray, known: np.ndarray, n: int) -> np.ndarray:
-    """The rows of ``pairs`` (P, 2), in any order, whose keys are not in ``known``."""
-    return pairs[~np.isin(_pair_keys(pairs, n), known)]
-
-
-def _contact_cross_blocks(model: Model, X: np.ndarray, cluster: np.ndarray):
-    """The contact pairs' cross stiffness dg_i/dX_j = C_s w / D_m e e^T, for pairs whose
-    points share a cluster, as extra blocks sorted by row: (xstart (N+1,), xcol, xblock).
-
-    With both points' mobilities implicit, the self blocks alone would make the pair's
-    relative motion only half implicit (their mobilities nearly cancel in it); with the
-    cross blocks the pair's normal stiffness is implicit exactly.
-    """
-    sc = model.scene
-    pairs = model.pairs[cluster[model.pairs[:, 0]] == cluster[model.pairs[:, 1]]]
-    i, j = pairs[:, 0], pairs[:, 1]
-    e = X[i] - X[j]
-    e /= np.linalg.norm(e, axis=1)[:, None]
-    k = sc.contact.stiffness * 0.5 * (sc.ds_node[i] + sc.ds_node[j]) / sc.contact.distance
-    blocks = np.zeros((2 * i.size, 6, 6))
-    blocks[:, :3, :3] = np.tile(k[:, None, None] * e[:, :, None] * e[:, None, :], (2, 1, 1))
-    row, col = np.concatenate([i, j]), np.concatenate([j, i])
-    order = np.argsort(row, kind="stable")
-    xstart = np.searchsorted(row[order], np.arange(sc.n_nodes + 1)).astype(np.int64)
-    return xstart, col[order].astype(np.int64), blocks[order]

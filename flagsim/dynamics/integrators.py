@@ -16,19 +16,15 @@ def make_stepper(
     block: int = 32,
     refresh: int = 50,
     merge: int = 16,
-    sample_every: int = 0,
 ) -> Stepper:
     """The stepper named ``integrator``.
 
     ``adaptive`` starts at ``first_step`` (s) with local error ``tolerance`` (um, eps the blob);
     ``implicit`` keeps the mobility within clusters of blocks of ``block`` nodes, grown up
-    to ``merge`` blocks where needed, and refreshes its Jacobian every ``refresh`` steps
-    and, in contact, shortly before each state read every ``sample_every`` steps.
+    to ``merge`` blocks where needed, and refreshes its Jacobian every ``refresh`` steps.
     """
     if integrator == "adaptive":
         return Adaptive(tolerance, first_step, eps)
     if integrator == "implicit":
-        return LinearlyImplicit(
-            block=block, refresh=refresh, merge=merge, sample_every=sample_every
-        )
+        return LinearlyImplicit(block=block, refresh=refresh, merge=merge)
     return STEPPERS[integrator]

@@ -4,9 +4,10 @@ M_c is the regularized mobility (slip on its diagonal) kept only within clusters
 sets of nodes (blocks of consecutive nodes of one rod, merged with the blocks of other rods
 that come near them).  Principal submatrices of a positive definite matrix are positive
 definite, so M_c is too, which is what keeps the step stable (a band or a distance cut-off of
-M is indefinite).  J is the load Jacobian: block-tridiagonal along each rod
-(:func:`flagsim.kernels.rod.load_jacobian`) plus "extra" 6 x 6 blocks between nodes of
-different rods (contact pairs within one cluster).  Unknowns are ordered node by node as
+M is indefinite).  J is the rods' load Jacobian, block-tridiagonal along each rod
+(:func:`flagsim.kernels.rod.load_jacobian`); the contacts' stiffness is added apart, as
+low-rank terms (flagsim.dynamics.implicit.ContactBasis), whose columns
+:func:`contact_columns` gives.  Unknowns are ordered node by node as
 (dX: 3, dtheta: 3).  A is block diagonal by cluster but for the rod's elastic coupling
 across a cluster's ends: :func:`cluster_blocks` writes the dense blocks for LAPACK and the
 coupling apart, :func:`cluster_solve` and :func:`cluster_correct` solve with the factors.
@@ -41,7 +42,7 @@ def source_mobility(x0, x1, x2, k, src, mu, P):  # pragma: no cover - compiled
 
 
 @nb.njit(**_JIT)
-def _column_nodes(members, lo, hi, n, owner, xstart, xcol, seen):  # pragma: no cover
+def _column_nodes(members, lo, hi, n, owner, seen):  # pragma: no cover - compiled
     """Sorted nodes that the rows of cluster members[lo:hi] reach through J."""
     out = []
     for a in range(lo, hi):
@@ -51,10 +52,6 @@ def _column_nodes(members, lo, hi, n, owner, xstart, xcol, seen):  # pragma: no 
             if 0 <= j < n and owner[j] == owner[k] and not seen[j]:
                 seen[j] = True
                 out.append(j)
-        for e in range(xstart[k], xstart[k + 1]):
-            if not seen[xcol[e]]:
-                seen[xcol[e]] = True
-                out.append(xcol[e])
     cols = np.array(out, dtype=np.int64)
     seen[cols] = False
     return np.sort(cols)
@@ -62,15 +59,14 @@ def _column_nodes(members, lo, hi, n, owner, xstart, xcol, seen):  # pragma: no 
 
 @nb.njit(parallel=True, **_JIT)
 def cluster_blocks(
-    X, members, cstart, owner, J, xstart, xcol, xblock, slip, held, h, src, mu, offset, blocks, work
+    X, members, cstart, owner, J, slip, held, h, src, mu, offset, blocks, work
 ):  # pragma: no cover - compiled
     """A = I - h M_c J by cluster: each cluster's diagonal block dense, what couples them COO.
 
     Cluster q holds nodes members[cstart[q]:cstart[q + 1]], its block (n_q = 6 x its nodes
     unknowns, in that order) is written column-major (LAPACK's order, factored in place)
     into ``blocks`` at offset[q], in the precision of ``blocks``.  J (N, 3, 6, 6): J[k, c]
-    is d(g, m)_k / d(X, theta)_{k+c-1}; extras: for row node k, entries xstart[k]:xstart[k +
-    1] of xcol (column node, in k's cluster) and xblock (6, 6).  slip (N,) um/(s g um s-2);
+    is d(g, m)_k / d(X, theta)_{k+c-1}.  slip (N,) um/(s g um s-2);
     rows of ``held`` nodes are the identity (their increment is prescribed); ``src`` where
     each node's load enters the fluid (:func:`source_mobility`).  Returns the
     entries whose row and column lie in different clusters (the rod's elastic coupling
@@ -79,8 +75,8 @@ def cluster_blocks(
     pays its page faults on every call).
 
     Column by column: the cluster's M_c is written first, column-major (held rows zero);
-    a column node meets J only through itself and its two rod neighbours (and its contact
-    pairs), so its six columns of A are vector updates by a few columns of M_c
+    a column node meets J only through itself and its two rod neighbours, so its six
+    columns of A are vector updates by a few columns of M_c
     (:func:`_add_columns`), written to the block contiguously, the column nodes shared
     among the threads.  Row by row, each entry of M_c met three 6 x 6 blocks of J in short
     loops and was scattered with a stride of the block's size.  (Tiles of column nodes as
@@ -94,19 +90,13 @@ def cluster_blocks(
         for a in range(cstart[q], cstart[q + 1]):
             cluster[members[a]] = q
             place[members[a]] = a - cstart[q]
-    # the contact extras by column node: entry x of row node xrow[x], column xcol[x]
-    xrow = np.empty(xcol.size, dtype=np.int64)
-    for k in range(n):
-        xrow[xstart[k] : xstart[k + 1]] = k
-    by_col = np.argsort(xcol, kind="mergesort")
-    ystart = np.searchsorted(xcol[by_col], np.arange(n + 1))
     seen = np.zeros(n, dtype=np.bool_)
     outside_of = []
     coo = np.zeros(nq + 1, dtype=np.int64)  # each cluster's first coupling entry
     free = np.zeros(nq, dtype=np.int64)  # its rows not held
     biggest = 0
     for q in range(nq):
-        cols = _column_nodes(members, cstart[q], cstart[q + 1], n, owner, xstart, xcol, seen)
+        cols = _column_nodes(members, cstart[q], cstart[q + 1], n, owner, seen)
         outside = cols[cluster[cols] != q]
         outside_of.append(outside)
         for a in range(cstart[q], cstart[q + 1]):
@@ -136,8 +126,8 @@ def cluster_blocks(
                     col = (6 * b + s) * size + 6 * a
                     for r in range(6):
                         M[col + r] = P[r, s]
-        # column node j meets J only through itself and its two rod neighbours (and its
-        # contact pairs): its six columns of A are a few columns of M_c times their blocks
+        # column node j meets J only through itself and its two rod neighbours: its six
+        # columns of A are a few columns of M_c times their blocks
         for ch in nb.prange(_CHUNKS):
             col = np.empty((6, size))
             for c in range(ch, nc + outside.size, _CHUNKS):
@@ -147,10 +137,6 @@ def cluster_blocks(
                     k = j + d
                     if 0 <= k < n and owner[k] == owner[j] and cluster[k] == q:
                         _add_columns(M, size, place[k], J[k, 1 - d], h, col)
-                for y in range(ystart[j], ystart[j + 1]):  # contact pairs in the cluster
-                    x = by_col[y]
-                    if cluster[xrow[x]] == q:
-                        _add_columns(M, size, place[xrow[x]], xblock[x], h, col)
                 if c < nc:
                     for t in range(6):
                         col[t, 6 * c + t] += 1.0
