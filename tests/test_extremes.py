@@ -336,32 +336,46 @@ def test_a_substep_that_brings_many_shallow_new_contacts_is_rejected():
     assert summed[LinearlyImplicit().max_overlap] < 0.1
 
 
-def test_new_points_of_a_bundle_no_longer_come_deep_into_contact_in_one_substep():
+def test_a_bundle_substep_that_pushes_new_points_deep_into_contact_is_rejected():
     """Fig. 12's bundle at the paper's physics (point motor), from its state at 1.335 s:
-    there, while nodes in contact kept the lab frame and their rod neighbours turned, one
-    5 us substep brought a new stretch of two flagella together, 121 new point pairs within
-    D_m and down to 80 % inside it, which stopped the run on the guard; the overlap check
-    rejected that substep.  With the contacts taken apart from the co-rotated rod operator,
-    with the overlap and strain-jump checks off, no pair of points of two flagella comes
-    closer than 0.9 D_m."""
+    there one 5 us substep brought a new stretch of two flagella together, 121 new point
+    pairs within D_m and down to 80 % inside it, which stopped the run on the guard (shear
+    + stretch half the elastic energy).  The contacts taken apart from the rod operator do
+    not prevent it (a pair that first comes within D_m during a substep is explicit in it):
+    with the overlap check off (and the strain-jump check, which catches it too) it happens
+    again; with it (the default) that substep is rejected and retried shorter, and no pair
+    of points of two flagella comes closer than 0.9 D_m."""
     from flagsim.dynamics.implicit import LinearlyImplicit
     from flagsim.dynamics.rhs import State
     from flagsim.kernels.contact import close_pairs
 
     data, cfg, model, memory = _stored_run_state("fig12_new_contact_overshoot")
     sc, dt = model.scene, cfg.solver.dt
-    stepper = LinearlyImplicit(
-        block=cfg.solver.block, merge=cfg.solver.merge, max_overlap=1.0, max_strain_jump=np.inf
-    )
-    stepper.recall(memory)
-    state, t, closest = State(data["X"], data["D"], np.zeros((0, 3))), float(data["t"]), np.inf
-    for _ in range(102):
-        state = stepper(model, state, t, dt)
-        t += dt
-        pairs = close_pairs(state.X, sc.owner, sc.contact.distance)
-        d = np.linalg.norm(state.X[pairs[:, 0]] - state.X[pairs[:, 1]], axis=1)
-        closest = min(closest, d.min(initial=np.inf))
-    assert closest >= 0.9 * sc.contact.distance
+    closest = {}
+    for overlap in (1.0, LinearlyImplicit().max_overlap):  # 1: no depth is too deep
+        stepper = LinearlyImplicit(  # the strain-jump check, which also catches it, off
+            block=cfg.solver.block,
+            merge=cfg.solver.merge,
+            max_overlap=overlap,
+            max_strain_jump=np.inf,
+        )
+        stepper.recall(memory)
+        state, t, rejected = (
+            State(data["X"], data["D"], np.zeros((0, 3))),
+            float(data["t"]),
+            stepper.rejected,
+        )
+        closest[overlap] = sc.contact.distance
+        for _ in range(102):
+            state = stepper(model, state, t, dt)
+            t += dt
+            pairs = close_pairs(state.X, sc.owner, sc.contact.distance)
+            d = np.linalg.norm(state.X[pairs[:, 0]] - state.X[pairs[:, 1]], axis=1)
+            closest[overlap] = min(closest[overlap], d.min(initial=np.inf))
+        if overlap < 1:
+            assert stepper.rejected > rejected
+    assert closest[1.0] < 0.85 * sc.contact.distance  # the overshoot, as in the run
+    assert closest[LinearlyImplicit().max_overlap] >= 0.9 * sc.contact.distance
 
 
 def test_a_substep_that_pushes_new_points_deep_into_contact_is_rejected():

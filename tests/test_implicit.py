@@ -552,7 +552,8 @@ def test_the_cluster_factorization_solves_the_implicit_matrix_exactly():
     """Fig. 8's bundle in clusters of up to 16 blocks, several rods in one: the cluster
     blocks factored dense and the elastic coupling between clusters by Woodbury give the
     sparse direct solution of A x = b, in float64 to round-off, in float32 to its digits,
-    for one right-hand side and for several at once."""
+    for one right-hand side, for several at once, and for several on one cluster's unknowns
+    alone (solved in that cluster, then coupled to the rest)."""
     from scipy.sparse.linalg import spsolve
 
     from flagsim.dynamics.implicit import ClusterLU
@@ -577,6 +578,14 @@ def test_the_cluster_factorization_solves_the_implicit_matrix_exactly():
         scale = np.abs(expected).max()
         assert np.abs(lu.solve(b) - expected).max() < rtol * scale
         assert np.abs(lu.solve(b[:, 1]) - expected[:, 1]).max() < rtol * scale
+        # a right-hand side on one cluster only (a contact basis' columns): that cluster alone
+        mine = (6 * members[cstart[1] : cstart[2], None] + np.arange(6)).ravel()
+        local = np.zeros_like(b)
+        local[mine] = b[mine]
+        want = np.stack([spsolve(A.tocsc(), c) for c in local.T], axis=1)
+        assert np.abs(want[np.setdiff1d(np.arange(b.shape[0]), mine)]).max() > 0  # coupled
+        got = lu.solve_within(1, local)
+        assert np.abs(got - want).max() < rtol * np.abs(want).max()
 
 
 def test_a_singular_cluster_is_a_failed_step_not_a_wrong_one():

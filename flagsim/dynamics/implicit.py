@@ -69,6 +69,7 @@ from flagsim.kernels.implicit import (
     cluster_correct,
     cluster_solve,
     contact_columns,
+    term_products,
 )
 from flagsim.kernels.rod import corotate, rotate_frames, strains
 from flagsim.model.scene import Scene
@@ -196,12 +197,29 @@ class ClusterLU:
         b2 = np.ascontiguousarray(b.reshape(b.shape[0], -1), np.float64)
         y = np.empty_like(b2)
         cluster_solve(*self._blocks, b2, y)
+        return self._coupled(y).reshape(b.shape)
+
+    def solve_within(self, q: int, b: np.ndarray) -> np.ndarray:
+        """A^-1 b for b (6N, k) zero outside cluster q's unknowns, float64: B_q alone solved,
+        its k columns at once by LAPACK in the factors' precision (a bundle's contact basis,
+        hundreds of columns in one cluster: BLAS-3 triangular solves, where
+        :meth:`solve`'s loops would sweep every cluster for every column)."""
+        blocks, offset, piv, bstart, dofs = self._blocks
+        lo, hi = bstart[q], bstart[q + 1]
+        lu = blocks[offset[q] : offset[q + 1]].reshape(hi - lo, hi - lo).T
+        y = np.zeros(b.shape)
+        rhs = b[dofs[lo:hi]].astype(lu.dtype)
+        y[dofs[lo:hi]] = la.lu_solve((lu, piv[lo:hi]), rhs, check_finite=False)
+        return self._coupled(y)
+
+    def _coupled(self, y: np.ndarray) -> np.ndarray:
+        """B^-1 b (6N, k) -> A^-1 b, in place: the elastic coupling across clusters."""
         if self._cols.size:
-            v = np.empty((self._cols.size, b2.shape[1]))
+            v = np.empty((self._cols.size, y.shape[1]))
             cluster_solve(*self._S, y[self._cols], v)
             z, z_start, zcols, zcol_start = self._z
             cluster_correct(z, z_start, zcols, zcol_start, self._blocks[3], self._blocks[4], v, y)
-        return y.reshape(b.shape)
+        return y
 
 
 class ContactBasis:
@@ -215,12 +233,17 @@ class ContactBasis:
     y - Y_a (I + K S)^-1 K y_a, y = B^-1 b, S = P Y, over the basis nodes the terms touch
     now: K is rebuilt every substep, in each node's frame of the factorization, so the
     contacts stay along the lab-frame line of centres while the operator turns with the
-    rods (:meth:`LinearlyImplicit._apply_inverse`)."""
+    rods (:meth:`LinearlyImplicit._apply_inverse`).  Y is kept in ``precision``, the
+    factors' (float32 at both presets: Y is as exact as the factors that solved it)."""
 
-    def __init__(self, n_nodes: int):
+    def __init__(self, n_nodes: int, precision: np.dtype | str = "float64"):
         self.size = 0
         self._index = np.full(n_nodes, -1, dtype=np.int64)  # each node's place in the basis
-        self._Yt = np.empty((0, 6 * n_nodes))  # Y^T: a node's columns are contiguous
+        # Y^T, a node's columns contiguous, in the factors' precision (it is swept every
+        # substep: in a bundle hundreds of columns of all unknowns)
+        self._Yt = np.empty((0, 6 * n_nodes), dtype=precision)
+        self._rows = np.empty(0, dtype=np.int64)  # the basis dofs, in basis order
+        self._S = np.empty((0, 0))  # P Y over the whole basis, grown with it
 
     def missing(self, nodes: np.ndarray) -> np.ndarray:
         """The nodes of ``nodes`` (any shape, -1 none) not in the basis yet, once each."""
@@ -231,38 +254,39 @@ class ContactBasis:
         """Take nodes (m,) with their columns Y = B^-1 h M_c e (6N, 3m), axis by axis."""
         m, n = self.size, self.size + nodes.size
         if 3 * n > self._Yt.shape[0]:  # room for twice as many, so growing is rare
-            grown = np.empty((6 * n, self._Yt.shape[1]))
+            grown = np.empty((6 * n, self._Yt.shape[1]), dtype=self._Yt.dtype)
             grown[: 3 * m] = self._Yt[: 3 * m]
             self._Yt = grown
+            S = np.empty((6 * n, 6 * n))
+            S[: 3 * m, : 3 * m] = self._S[: 3 * m, : 3 * m]
+            self._S = S
         self._index[nodes] = np.arange(m, n)
         self._Yt[3 * m : 3 * n] = Y.T
+        self._rows = np.concatenate([self._rows, (6 * nodes[:, None] + np.arange(3)).ravel()])
+        old, new = slice(0, 3 * m), slice(3 * m, 3 * n)
+        self._S[: 3 * n, new] = Y[self._rows]
+        self._S[new, old] = self._Yt[old][:, self._rows[new]].T
         self.size = n
 
     def correct(self, y: np.ndarray, nodes: np.ndarray, dirs: np.ndarray, k: np.ndarray) -> None:
         """y <- A^-1 b from y = B^-1 b (6N,), in place, for terms on ``nodes`` (T, 2) (-1
         none) along ``dirs`` (T, 2, 3) (the basis' frames) of stiffness h-free ``k`` (T,).
 
-        In the terms' own space: with G (3n x T) the terms' directions on the n basis nodes
-        they touch (six entries a column), C = I + G^T S G K (T x T), S = P Y over those
-        nodes, and y -= Y G K C^-1 G^T y_a: a bundle's hundreds of pairs cost a T x T solve
-        and one sweep of Y a substep."""
+        In the terms' own space: with G (3n x T) the terms' directions in the basis (six
+        entries a column), C = I + G^T S G K (T x T), and y -= Y G K C^-1 G^T y_a: a
+        bundle's hundreds of pairs cost a T x T solve and one sweep of Y a substep."""
         if not k.size:
             return
         on = nodes >= 0
-        active, local = np.unique(nodes[on], return_inverse=True)
-        place = np.zeros(nodes.shape, dtype=np.int64)
-        place[on] = local
-        idx = (3 * place[:, :, None] + np.arange(3)).reshape(-1, 6)  # into the 3n entries
+        idx = np.where(on, self._index[nodes], 0)
+        idx = (3 * idx[:, :, None] + np.arange(3)).reshape(-1, 6)  # G's rows, in the basis
         val = np.where(on[:, :, None], dirs, 0.0).reshape(-1, 6)
-        cols = (3 * self._index[active][:, None] + np.arange(3)).ravel()
-        rows = (6 * active[:, None] + np.arange(3)).ravel()
-        S = self._Yt[np.ix_(cols, rows)].T  # S[r, c] = Y[rows[r], cols[c]]
-        SG = np.einsum("rte,te->rt", S[:, idx], val)
-        C = np.eye(k.size) + np.einsum("te,tes->ts", val, SG[idx]) * k
-        v = np.linalg.solve(C, (val * y[rows][idx]).sum(axis=1))
-        z = np.zeros(self._Yt.shape[0])
-        np.add.at(z, cols[idx], val * (k * v)[:, None])
-        y -= z[: 3 * self.size] @ self._Yt[: 3 * self.size]
+        C = np.empty((k.size, k.size))
+        term_products(self._S, idx, val, C)
+        C = np.eye(k.size) + C * k
+        v = np.linalg.solve(C, (val * y[self._rows][idx]).sum(axis=1))
+        z = np.bincount(idx.ravel(), (val * (k * v)[:, None]).ravel(), 3 * self.size)
+        y -= z.astype(self._Yt.dtype) @ self._Yt[: 3 * self.size]
 
 
 def _factor_dense(flat: np.ndarray, q: int) -> np.ndarray:
@@ -394,7 +418,7 @@ class LinearlyImplicit:
         self._h_factored = h
         self._D_factored = state.D.copy()
         self._cluster_of = (members, cstart, cluster)
-        self._basis = ContactBasis(sc.n_nodes)
+        self._basis = ContactBasis(sc.n_nodes, model.precision)
         self._basis_start = -1  # nodes in the basis with its first contacts
         self._pairs = model.pairs.copy()  # every contact pair since the factorization
         try:
@@ -509,16 +533,15 @@ class LinearlyImplicit:
                 return None
             nodes, dirs, k = self._contact_terms(model, state)  # the clusters changed
             new = self._basis.missing(nodes)
-        D, ref = state.D, self._D_factored
-        b = corotate(D, ref, rhs, True).reshape(-1, 1)
-        if new.size:  # the new basis columns in the same solve: the factors read once for all
-            b = np.hstack([b, self._basis_columns(model, new)])
-        y = self._lu.solve(b)
         if new.size:
-            self._basis.add(new, y[:, 1:])
+            cluster = self._cluster_of[2]
+            for q in np.unique(cluster[new]):  # a node's columns start in its own cluster
+                mine = new[cluster[new] == q]
+                self._basis.add(mine, self._lu.solve_within(q, self._basis_columns(model, mine)))
             if self._basis_start < 0:  # the first contacts after a refresh
                 self._basis_start = self._basis.size
-        x = y[:, 0]
+        D, ref = state.D, self._D_factored
+        x = self._lu.solve(corotate(D, ref, rhs, True).ravel())
         # each term's directions in its nodes' frames of the factorization: R_k^T d
         turned = np.einsum("tpji,tpjk,tpk->tpi", ref[nodes], D[nodes], dirs)
         self._basis.correct(x, nodes, turned, k)

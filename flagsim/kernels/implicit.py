@@ -299,10 +299,28 @@ def cluster_correct(z, z_start, zcols, zcol_start, bstart, dofs, w, out):  # pra
         c0, m = zcol_start[q], zcol_start[q + 1] - zcol_start[q]
         if m == 0:
             continue
-        for i in range(n):
-            row = z_start[q] + i * m
-            for c in range(k):
-                s = 0.0
-                for e in range(m):
-                    s += z[row + e] * w[zcols[c0 + e], c]
-                out[dofs[lo + i], c] -= s
+        for i in range(n):  # contiguous over the k columns: a contact basis has hundreds
+            row, o = z_start[q] + i * m, out[dofs[lo + i]]
+            for e in range(m):
+                a, we = z[row + e], w[zcols[c0 + e]]
+                for c in range(k):
+                    o[c] -= a * we[c]
+
+
+@nb.njit(**_JIT)
+def term_products(S, idx, val, out):  # pragma: no cover - compiled
+    """out[t, s] = sum_e,f val[t, e] S[idx[t, e], idx[s, f]] val[s, f], i.e. G^T S G for
+    terms of six entries each (G[idx[t, e], t] = val[t, e]) without forming G: a bundle's
+    T ~ 200 terms on a basis of ~1000 dofs, where gathering the T x T block's rows and
+    columns out of S costs ten times as much."""
+    T = idx.shape[0]
+    for t in range(T):
+        for s in range(T):
+            acc = 0.0
+            for e in range(6):
+                a = val[t, e]
+                if a != 0.0:
+                    r = idx[t, e]
+                    for f in range(6):
+                        acc += a * S[r, idx[s, f]] * val[s, f]
+            out[t, s] = acc
