@@ -136,9 +136,11 @@ class ClusterLU:
     it) is factored dense in place by LAPACK, in the blocks' precision, and the coupling
     entries (COO ``rows``, ``cols``, ``vals``) by the Woodbury identity, A^-1 b = y - Z S^-1
     y[c], y = B^-1 b, Z = B^-1 U, S = I + Z[c] (c the coupling columns; Z and S in float64,
-    each column of Z kept only in the cluster it touches).  The solves are Numba loops over
-    the clusters (no BLAS call a step: BLAS threads left spinning after one slow down the
-    flow sums that follow).  Against a dense solve of the same A: the same solution to
+    each column of Z kept only in the cluster it touches).  A substep's solve is Numba loops
+    over the clusters (no BLAS call for it: BLAS threads left spinning after one slow down
+    the flow sums that follow; flagsim keeps BLAS to one thread unless the user chose); many
+    columns on one cluster, as a contact basis brings, go to LAPACK (:meth:`solve_within`).
+    Against a dense solve of the same A: the same solution to
     1e-10 in float64; in float32 the dense blocks' within ~1e-4 of float64's, far inside the
     step's own error.  Raises numpy.linalg.LinAlgError if a block is singular.
     """
