@@ -300,3 +300,30 @@ def test_a_bundled_run_stops_once_its_bundle_has_held_and_a_resumed_one_where_it
     assert resumed.attrs["stop_reason"] == "bundled"
     apart = flagsim.simulate({**cfg, "stop": {"bundled_for": 6e-4}})
     assert apart.time.values[-1] == pytest.approx(2e-3) and apart.attrs["complete"] == 1
+
+
+def test_a_run_archived_and_restored_on_another_machine_resumes_to_the_same_answer(tmp_path):
+    """experiments/archive.py: a job directory saved (per-point variables in float32,
+    compressed), restored elsewhere and resumed ends where the uninterrupted run does, its
+    frames those of that run rounded to float32 (the checkpoint keeps float64)."""
+    import importlib.util
+    from pathlib import Path
+
+    script = Path(__file__).parents[1] / "experiments" / "archive.py"
+    spec = importlib.util.spec_from_file_location("archive", script)
+    archive = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(archive)
+    cfg = {**TINY, "solver": {"integrator": "implicit", "dt": 2e-5}, "output": {"every": 1e-4}}
+    job = tmp_path / "machine1" / "fig_x"
+    flagsim.simulate(cfg, output=job / "result.h5")
+    saved = archive.save(job, tmp_path / "repo")
+    assert (saved / "result.h5").stat().st_size < 0.6 * (job / "result.h5").stat().st_size
+    restored = archive.restore("fig_x", tmp_path / "repo", tmp_path / "machine2")
+    with pytest.raises(SystemExit, match="exists"):  # never over a copy that may be newer
+        archive.restore("fig_x", tmp_path / "repo", tmp_path / "machine2")
+    ds = flagsim.simulate({**cfg, "t_end": 2e-3, "resume": True}, output=restored / "result.h5")
+    whole = flagsim.simulate({**cfg, "t_end": 2e-3})
+    assert ds.attrs["complete"] == 1 and ds.X.dtype == np.float32
+    np.testing.assert_array_equal(ds.time.values, whole.time.values)
+    np.testing.assert_array_equal(ds.X.values, whole.X.values.astype(np.float32))
+    np.testing.assert_array_equal(ds.flux.values, whole.flux.values)
