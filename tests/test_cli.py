@@ -113,3 +113,22 @@ def test_step_convergence_refuses_an_output_interval_past_its_span(capsys):
     with pytest.raises(SystemExit):
         main(["step-convergence", "no/run", "--span", "0.002", "--every", "0.005"])
     assert "longer than --span" in capsys.readouterr().err
+
+
+def test_step_convergence_runs_from_a_stored_state_without_its_job_directory(capsys):
+    """A state shipped with its overrides (tests/data/NAME.npz) is a run of its own for
+    `flagsim-bench step-convergence`: the scene of those overrides (Fig. 10's pair at quick),
+    started at the state's time, with the config changes given after it."""
+    from pathlib import Path
+
+    from flagsim.cli.bench import main
+
+    state = Path(__file__).parent / "data" / "fig10_quick_bundle.npz"
+    main(
+        ["step-convergence", str(state), "motor.body_radius=1.0"]
+        + ["--span", "2e-5", "--every", "1e-5", "--dts", "1e-5", "5e-6"]
+    )
+    rows = [r for r in capsys.readouterr().out.splitlines() if r.startswith("| 0.")]
+    t0 = float(np.load(state)["t"])
+    assert len(rows) == 2 and all(float(r.split("|")[1]) == pytest.approx(t0) for r in rows)
+    assert rows[-1].rstrip().endswith("| 0 0 |")  # the finest against itself

@@ -287,19 +287,11 @@ def _stored_run_state(name: str, *more: str):
     config overrides (and ``more``) and its stepper's memory, as a checkpoint keeps them.
     The runs before session 15 had the point motor, which the multi-flagella experiments
     no longer default to: a later run's state says motor.body_radius in ``more``."""
-    from hydra import compose, initialize_config_dir
+    from flagsim.cli.bench import _run_state
 
-    from flagsim.cli.main import CONF
-    from flagsim.config.build import build_scene_from, to_config
-    from flagsim.config.schema import register
-    from flagsim.dynamics.rhs import Model
-
-    data = np.load(Path(__file__).parent / "data" / f"{name}.npz")
-    register()
-    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
-        overrides = [*data["overrides"].tolist(), "motor.body_radius=0", *more]
-        cfg = to_config(OmegaConf.to_container(compose("config", overrides), resolve=True))
-    model = Model(build_scene_from(cfg), cfg.solver.precision)
+    path = Path(__file__).parent / "data" / f"{name}.npz"
+    cfg, model, *_ = _run_state(str(path), None, None, ["motor.body_radius=0", *more])
+    data = np.load(path)
     memory = {k.removeprefix("stepper_"): data[k] for k in data.files if k.startswith("stepper_")}
     return data, cfg, model, memory
 

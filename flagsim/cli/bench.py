@@ -395,17 +395,32 @@ def implicit_step_map(model, X: np.ndarray, D: np.ndarray, t: float, dt: float, 
 def _run_state(run: str, state_path: str | None, precision: str | None, overrides: list[str] = ()):
     """(config, model, X, D, t) of a job directory (its .hydra/config.yaml, with dotlist
     ``overrides`` such as ``solver.refresh=100``) at its checkpoint or at ``state_path``
-    (an .npz with X, D, t); the sums in ``precision`` (None: the run's)."""
+    (an .npz with X, D, t); the sums in ``precision`` (None: the run's).  ``run`` may also
+    be a stored state itself (tests/data/NAME.npz: X, D, t and the command-line
+    ``overrides`` of the run it came from, to which ``overrides`` are added), so that a
+    measurement on it needs no job directory."""
     from omegaconf import OmegaConf
 
     from flagsim.config.build import build_scene_from, to_config
     from flagsim.dynamics.rhs import Model
     from flagsim.run import checkpoint_path
 
-    stored = OmegaConf.load(f"{run}/.hydra/config.yaml")
-    cfg = OmegaConf.to_container(
-        OmegaConf.merge(stored, OmegaConf.from_dotlist(list(overrides))), resolve=True
-    )
+    if run.endswith(".npz"):
+        from hydra import compose, initialize_config_dir
+
+        from flagsim.cli.main import CONF
+        from flagsim.config.schema import register
+
+        register()
+        with np.load(run) as z, initialize_config_dir(config_dir=CONF, version_base="1.3"):
+            stored = compose("config", [*z["overrides"].tolist(), *overrides])
+        cfg = OmegaConf.to_container(stored, resolve=True)
+        state_path = state_path or run
+    else:
+        stored = OmegaConf.load(f"{run}/.hydra/config.yaml")
+        cfg = OmegaConf.to_container(
+            OmegaConf.merge(stored, OmegaConf.from_dotlist(list(overrides))), resolve=True
+        )
     cfg.pop("hydra", None)
     config = to_config(cfg)
     model = Model(build_scene_from(config), precision or config.solver.precision)
@@ -961,7 +976,11 @@ def main(argv: list[str] | None = None) -> None:
     sc = sub.add_parser(
         "step-convergence", help="a run's stepper at several steps from a state: tip gaps"
     )
-    sc.add_argument("run", help="a job directory (its .hydra/config.yaml gives the scene)")
+    sc.add_argument(
+        "run",
+        help="a job directory (its .hydra/config.yaml gives the scene), or a stored state "
+        "with its overrides (tests/data/NAME.npz)",
+    )
     sc.add_argument("--state", help="an .npz with X, D, t (default: the run's checkpoint)")
     sc.add_argument("--span", type=float, default=0.02, help="simulated time, s")
     sc.add_argument("--dts", type=float, nargs="+", default=[5e-6, 2.5e-6, 1.25e-6])
