@@ -124,10 +124,8 @@ def test_step_convergence_runs_from_a_stored_state_without_its_job_directory(cap
     from flagsim.cli.bench import main
 
     state = Path(__file__).parent / "data" / "fig10_quick_bundle.npz"
-    main(
-        ["step-convergence", str(state), "motor.body_radius=1.0"]
-        + ["--span", "2e-5", "--every", "1e-5", "--dts", "1e-5", "5e-6"]
-    )
+    args = ["--span", "2e-5", "--every", "1e-5", "--dts", "1e-5", "5e-6"]
+    main(["step-convergence", str(state), "motor.body_radius=1.0", *args])
     rows = [r for r in capsys.readouterr().out.splitlines() if r.startswith("| 0.")]
     t0 = float(np.load(state)["t"])
     assert len(rows) == 2 and all(float(r.split("|")[1]) == pytest.approx(t0) for r in rows)

@@ -84,19 +84,41 @@ def test_load_jacobian_predicts_the_change_of_the_loads():
     assert np.abs(predicted - change).max() < 1e-6 * np.abs(change).max()
 
 
-def test_contact_stiffness_resists_approach_along_the_line_of_centres():
+def test_each_contact_term_carries_its_pairs_slope_of_repulsion_along_the_line_of_centres():
+    """The stepper's contact terms (ContactBasis' K) against the repulsion kernel itself: a
+    term's stiffness is minus the slope of its pair's force along their line of centres,
+    by central differences of that pair's force, and positive (it resists approach)."""
+    from flagsim.kernels.contact import add_repulsion
+
     model = _model({**SHORT, "scene": {"layout": "parallel", "separation": 0.3}})
+    sc = model.scene
     state = model.initial_state()
-    state.X[model.scene.owner == 1, 0] -= 0.25  # pushed within D_m of each other
+    state.X[sc.owner == 1, 0] -= 0.25  # pushed within D_m of each other
     model.loads(state.X, state.D, 0.0)
-    assert model.contact_pairs > 0
-    J = model.load_jacobian(state)
-    i, j = model.pairs[0]
-    e = state.X[i] - state.X[j]
-    e /= np.linalg.norm(e)
-    bare = Model(model.scene).load_jacobian(state)  # no loads call: no pairs known
-    k = e @ (J[i, 1, :3, :3] - bare[i, 1, :3, :3]) @ e
-    assert k < 0  # pushing i away from j lowers the repulsion on i
+    stepper = LinearlyImplicit()
+    stepper._prepare(model)
+    stepper._factor(model, state, 1e-5)
+    nodes, dirs, k = stepper._contact_terms(model, state)
+    assert k.size > 10 and (k > 0).all()
+    dm, cs = sc.contact.distance, sc.contact.stiffness
+    for t in range(k.size):
+        i, e = nodes[t, 0], dirs[t, 0]
+        for a, b in model.pairs[(model.pairs == i).any(axis=1)]:
+            u = (state.X[a] - state.X[b]) / np.linalg.norm(state.X[a] - state.X[b])
+            if abs(abs(u @ e) - 1.0) < 1e-12:
+                break
+        else:
+            raise AssertionError(f"term {t} is along no pair of node {i}")
+
+        def push(s, a=a, b=b, u=u):  # the force on a along u, a moved by s along u
+            X = state.X.copy()
+            X[a] += s * u
+            g = np.zeros_like(X)
+            add_repulsion(X, np.array([[a, b]]), sc.ds_node, dm, cs, g)
+            return g[a] @ u
+
+        slope = (push(1e-6) - push(-1e-6)) / 2e-6
+        assert k[t] == pytest.approx(-slope, rel=1e-6)
 
 
 def test_a_state_at_rest_stays_exactly_at_rest():
@@ -456,7 +478,7 @@ def _cluster_matrix(model, state, h, block, merge, precision="float64"):
     offset = np.concatenate([[0], np.cumsum((6 * np.diff(cstart)) ** 2)])
     blocks = np.zeros(offset[-1], dtype=precision)
     coupling = cluster_blocks(
-        state.X, members, cstart, sc.owner, model.load_jacobian(state, contacts=False),
+        state.X, members, cstart, sc.owner, model.load_jacobian(state),
         stepper._slip, stepper._held, h, model.source_table(state.X), sc.fluid.viscosity,
         offset, blocks, np.empty(int(np.diff(cstart).max()) ** 2 * 36),
     )  # fmt: skip

@@ -396,7 +396,7 @@ class LinearlyImplicit:
         cluster = np.empty(sc.n_nodes, dtype=np.int64)
         cluster[members] = np.repeat(np.arange(cstart.size - 1), np.diff(cstart))
         self._X_factored, self._source_factored = state.X.copy(), model.source_table(state.X)
-        J = model.load_jacobian(state, contacts=False)  # contacts: ContactBasis
+        J = model.load_jacobian(state)  # the contacts: ContactBasis
         sizes = 6 * np.diff(cstart)
         offset = np.concatenate([[0], np.cumsum(sizes**2)]).astype(np.int64)
         blocks = self._scratch("blocks", offset[-1], model.precision)

@@ -21,7 +21,6 @@ import numpy as np
 
 from flagsim.kernels.contact import (
     add_repulsion,
-    add_repulsion_stiffness,
     boxes_within,
     close_pairs,
 )
@@ -261,23 +260,17 @@ class Model:
         """Number of point pairs of different flagella within D_m at the last loads."""
         return int(self.pairs.shape[0])
 
-    def load_jacobian(self, state: State, contacts: bool = True) -> np.ndarray:
-        """Jacobian of the loads (g, m) on the fluid by node, (N, 3, 6, 6).
+    def load_jacobian(self, state: State) -> np.ndarray:
+        """Jacobian of the rods' elastic loads (g, m) on the fluid by node, (N, 3, 6, 6).
 
         J[k, c] = d(g, m)_k / d(X, theta)_{k + c - 1}, theta the rotation vector turning a
-        node's triad (lab frame): the rod's elastic loads (block-tridiagonal, by central
-        differences) plus the normal stiffness of the contact pairs of the last
-        :meth:`loads` call (see :func:`~flagsim.kernels.contact.add_repulsion_stiffness`)
-        unless ``contacts`` is False.
+        node's triad (lab frame), block-tridiagonal, by central differences.  The contacts'
+        stiffness is the implicit stepper's own (``LinearlyImplicit._contact_terms``).
         Rows of motor nodes whose tether absorbs the load are zero, as their loads are.
         """
         sc = self.scene
         h = 1e-5 * float(sc.ds.min())
         J = load_jacobian(state.X, state.D, sc.seg, sc.ds, sc.a, sc.b, self.omega0, h, 1e-5)
-        if contacts and self.pairs.shape[0]:
-            add_repulsion_stiffness(
-                state.X, self.pairs, sc.ds_node, sc.contact.distance, sc.contact.stiffness, J
-            )
         J[self._silent] = 0.0
         return J
 

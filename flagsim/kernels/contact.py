@@ -125,27 +125,3 @@ def add_repulsion(X, pairs, ds_node, dm, cs, g):  # pragma: no cover - compiled
         g[j, 0] -= f * dx
         g[j, 1] -= f * dy
         g[j, 2] -= f * dz
-
-
-@nb.njit(**_JIT)
-def add_repulsion_stiffness(X, pairs, ds_node, dm, cs, J):  # pragma: no cover - compiled
-    """Add each pair's normal stiffness -C_s w / D_m e e^T to both points' own blocks.
-
-    J (N, 3, 6, 6) is a load Jacobian laid out as :func:`flagsim.kernels.rod.load_jacobian`
-    (J[k, 1, :3, :3] = dg_k / dX_k).  Only the part along the line of centres, which is
-    negative definite (it resists approach), and only the self blocks: the transverse part
-    (the force turning with the pair) is positive and stays explicit.  The cross blocks
-    (dg_i / dX_j) are the implicit stepper's to add where both points share a cluster
-    (flagsim.dynamics.implicit); where they do not, the self blocks alone are stable, as
-    for the pair's relative motion they give a rate above the true one (the two points'
-    mobilities nearly cancel in it; docs/stability.md).
-    """
-    for p in range(pairs.shape[0]):
-        i, j = pairs[p, 0], pairs[p, 1]
-        dx, dy, dz, d = _separation(X, i, j)
-        e = (dx / d, dy / d, dz / d)
-        k = cs * 0.5 * (ds_node[i] + ds_node[j]) / dm
-        for r in range(3):
-            for c in range(3):
-                J[i, 1, r, c] -= k * e[r] * e[c]
-                J[j, 1, r, c] -= k * e[r] * e[c]
