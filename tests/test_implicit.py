@@ -574,9 +574,10 @@ def test_the_cluster_factorization_solves_the_implicit_matrix_exactly():
     """Fig. 8's bundle in clusters of up to 16 blocks, several rods in one: the cluster
     blocks factored dense and the elastic coupling between clusters by Woodbury give the
     sparse direct solution of A x = b, in float64 to round-off, in float32 to its digits,
-    for one right-hand side, for several at once, and for several on one cluster's unknowns
-    alone (solved in that cluster, then coupled to the rest)."""
-    from scipy.sparse.linalg import spsolve
+    for one right-hand side (LAPACK on the big clusters, Numba on the rest), for several at
+    once, and for several on one cluster's unknowns alone (solved in that cluster, then
+    coupled to the rest)."""
+    from scipy.sparse.linalg import splu
 
     from flagsim.dynamics.implicit import ClusterLU
 
@@ -594,9 +595,11 @@ def test_the_cluster_factorization_solves_the_implicit_matrix_exactly():
         assert (np.diff(cstart) > 2 * 32).any()  # some cluster holds several rods' blocks
         if expected is None:
             A = _as_sparse(blocks, offset, coupling, members, cstart)
-            expected = np.stack([spsolve(A.tocsc(), c) for c in b.T], axis=1)
+            exact = splu(A.tocsc())
+            expected = exact.solve(b)
         lu = ClusterLU(blocks, offset, *coupling, members, cstart)
         assert lu._cols.size > 0  # the coupling columns are exercised
+        assert lu._big.any() and not lu._big.all()  # both codes solve one right-hand side
         scale = np.abs(expected).max()
         assert np.abs(lu.solve(b) - expected).max() < rtol * scale
         assert np.abs(lu.solve(b[:, 1]) - expected[:, 1]).max() < rtol * scale
@@ -604,7 +607,7 @@ def test_the_cluster_factorization_solves_the_implicit_matrix_exactly():
         mine = (6 * members[cstart[1] : cstart[2], None] + np.arange(6)).ravel()
         local = np.zeros_like(b)
         local[mine] = b[mine]
-        want = np.stack([spsolve(A.tocsc(), c) for c in local.T], axis=1)
+        want = exact.solve(local)
         assert np.abs(want[np.setdiff1d(np.arange(b.shape[0]), mine)]).max() > 0  # coupled
         got = lu.solve_within(1, local)
         assert np.abs(got - want).max() < rtol * np.abs(want).max()

@@ -126,6 +126,9 @@ def _root(parent: np.ndarray, i: int) -> int:
     return int(i)
 
 
+LAPACK_ROWS = 768  # unknowns (128 nodes) from which a cluster's one column goes to LAPACK
+
+
 class ClusterLU:
     """A = I - h M_c J factored cluster by cluster: :meth:`solve` gives A^-1 b.
 
@@ -136,10 +139,16 @@ class ClusterLU:
     it) is factored dense in place by LAPACK, in the blocks' precision, and the coupling
     entries (COO ``rows``, ``cols``, ``vals``) by the Woodbury identity, A^-1 b = y - Z S^-1
     y[c], y = B^-1 b, Z = B^-1 U, S = I + Z[c] (c the coupling columns; Z and S in float64,
-    each column of Z kept only in the cluster it touches).  A substep's solve is Numba loops
-    over the clusters (no BLAS call for it: BLAS threads left spinning after one slow down
-    the flow sums that follow; flagsim keeps BLAS to one thread unless the user chose); many
-    columns on one cluster, as a contact basis brings, go to LAPACK (:meth:`solve_within`).
+    each column of Z kept only in the cluster it touches).  Which code substitutes is
+    measured (AMD EPYC, one thread, float32 factors): a substep's one right-hand side goes
+    to LAPACK's getrs on a big cluster (Fig. 12's bundle, clusters of up to 512 nodes: 6.3
+    and 9.4 ms a solve against 10.4 and 19.3 by the Numba loops; its sums in float32 move
+    the solution by 2e-5-5e-5 of its size, inside the float32 factors' own ~1e-4), to the
+    Numba loops on the small ones (where a Python call each would cost more than its
+    solve), and so do several right-hand sides; a contact basis' columns, all on one
+    cluster, to LAPACK (:meth:`solve_within`: 22-25 ms for 3-9 columns against 29-63 by
+    the loops).  (flagsim keeps BLAS to one thread unless the user chose: BLAS threads
+    left spinning slow the flow sums after.)
     Against a dense solve of the same A: the same solution to
     1e-10 in float64; in float32 the dense blocks' within ~1e-4 of float64's, far inside the
     step's own error.  Raises numpy.linalg.LinAlgError if a block is singular.
@@ -163,6 +172,8 @@ class ClusterLU:
             bstart,
             dofs,
         )
+        self._big = np.diff(bstart) >= LAPACK_ROWS  # clusters LAPACK solves one column for
+        self._none = np.zeros_like(self._big)
         self._cols, column = np.unique(cols, return_inverse=True)
         m = self._cols.size
         if m == 0:
@@ -198,27 +209,33 @@ class ClusterLU:
         """A^-1 b for b (6N,) or (6N, k), float64."""
         b2 = np.ascontiguousarray(b.reshape(b.shape[0], -1), np.float64)
         y = np.empty_like(b2)
-        cluster_solve(*self._blocks, b2, y)
+        one = b2.shape[1] == 1
+        cluster_solve(*self._blocks, self._big if one else self._none, b2, y)
+        for q in np.flatnonzero(self._big) if one else ():
+            self._lapack(q, b2, y)
         return self._coupled(y).reshape(b.shape)
 
     def solve_within(self, q: int, b: np.ndarray) -> np.ndarray:
         """A^-1 b for b (6N, k) zero outside cluster q's unknowns, float64: B_q alone solved,
-        its k columns at once by LAPACK in the factors' precision (a bundle's contact basis,
-        hundreds of columns in one cluster: BLAS-3 triangular solves, where
-        :meth:`solve`'s loops would sweep every cluster for every column)."""
+        its k columns at once by LAPACK (a bundle's contact basis, up to hundreds of
+        columns in one cluster: BLAS-3 triangular solves)."""
+        y = np.zeros(b.shape)
+        self._lapack(q, b, y)
+        return self._coupled(y)
+
+    def _lapack(self, q: int, b: np.ndarray, y: np.ndarray) -> None:
+        """y[dofs of q] = B_q^-1 b[dofs of q] by LAPACK, in the factors' precision."""
         blocks, offset, piv, bstart, dofs = self._blocks
         lo, hi = bstart[q], bstart[q + 1]
         lu = blocks[offset[q] : offset[q + 1]].reshape(hi - lo, hi - lo).T
-        y = np.zeros(b.shape)
         rhs = b[dofs[lo:hi]].astype(lu.dtype)
         y[dofs[lo:hi]] = la.lu_solve((lu, piv[lo:hi]), rhs, check_finite=False)
-        return self._coupled(y)
 
     def _coupled(self, y: np.ndarray) -> np.ndarray:
         """B^-1 b (6N, k) -> A^-1 b, in place: the elastic coupling across clusters."""
         if self._cols.size:
             v = np.empty((self._cols.size, y.shape[1]))
-            cluster_solve(*self._S, y[self._cols], v)
+            cluster_solve(*self._S, np.zeros(1, np.bool_), y[self._cols], v)
             z, z_start, zcols, zcol_start = self._z
             cluster_correct(z, z_start, zcols, zcol_start, self._blocks[3], self._blocks[4], v, y)
         return y

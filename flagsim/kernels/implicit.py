@@ -206,16 +206,17 @@ def contact_columns(
 
 
 @nb.njit(parallel=True, **_JIT)
-def cluster_solve(lu, lu_start, piv, bstart, dofs, b, out):  # pragma: no cover - compiled
-    """out[dofs of q] = B_q^-1 b[dofs of q] for every cluster q, for the columns of b and out
-    (6N, k), from LAPACK's getrf of each B_q: ``lu`` the packed factors (block q
-    column-major at lu[lu_start[q]:], n_q x n_q, n_q = bstart[q + 1] - bstart[q]), ``piv``
-    its row interchanges (0-based, at piv[bstart[q]:]), ``dofs`` the unknowns of the
-    clusters in order.  The k right-hand sides together, each factor column read once for
-    all of them (a big cluster's factors do not fit in cache: the sweep is memory-bound).
-    Sums in float64 whatever the factors' precision."""
+def cluster_solve(lu, lu_start, piv, bstart, dofs, skip, b, out):  # pragma: no cover
+    """out[dofs of q] = B_q^-1 b[dofs of q] for every cluster q not ``skip``-ped, for the
+    columns of b and out (6N, k), from LAPACK's getrf of each B_q: ``lu`` the packed
+    factors (block q column-major at lu[lu_start[q]:], n_q x n_q, n_q = bstart[q + 1] -
+    bstart[q]), ``piv`` its row interchanges (0-based, at piv[bstart[q]:]), ``dofs`` the
+    unknowns of the clusters in order.  The k right-hand sides together, each factor column
+    read once for all of them.  Sums in float64 whatever the factors' precision."""
     k = b.shape[1]
     for q in nb.prange(bstart.size - 1):
+        if skip[q]:
+            continue
         n, lo, base = bstart[q + 1] - bstart[q], bstart[q], lu_start[q]
         # right-hand side c at x[c * m:][:n], for contiguous sweeps; m > n so that the k of
         # them do not fall on the same cache sets (rows a multiple of 4 kB apart share them)
