@@ -173,7 +173,7 @@ class ClusterLU:
             dofs,
         )
         self._big = np.diff(bstart) >= LAPACK_ROWS  # clusters LAPACK solves one column for
-        self._none = np.zeros_like(self._big)
+        self._none = np.zeros(max(1, self._big.size), dtype=bool)  # no cluster skipped
         self._cols, column = np.unique(cols, return_inverse=True)
         m = self._cols.size
         if m == 0:
@@ -203,7 +203,7 @@ class ClusterLU:
         )
         S = S.T.ravel()  # column-major, as the blocks
         piv = _factor_dense(S, -1).astype(np.int64)
-        self._S = (S, np.zeros(1, np.int64), piv, np.array([0, m]), np.arange(m))
+        self._S = (S, np.zeros(1, np.int64), piv, np.array([0, m]), np.arange(m), self._none[:1])
 
     def solve(self, b: np.ndarray) -> np.ndarray:
         """A^-1 b for b (6N,) or (6N, k), float64."""
@@ -235,7 +235,7 @@ class ClusterLU:
         """B^-1 b (6N, k) -> A^-1 b, in place: the elastic coupling across clusters."""
         if self._cols.size:
             v = np.empty((self._cols.size, y.shape[1]))
-            cluster_solve(*self._S, np.zeros(1, np.bool_), y[self._cols], v)
+            cluster_solve(*self._S, y[self._cols], v)
             z, z_start, zcols, zcol_start = self._z
             cluster_correct(z, z_start, zcols, zcol_start, self._blocks[3], self._blocks[4], v, y)
         return y
