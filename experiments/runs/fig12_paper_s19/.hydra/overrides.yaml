@@ -1,0 +1,4 @@
+- experiment=fig12
+- t_end=1.6
+- output.progress=false
+- resume=true
