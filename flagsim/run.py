@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import logging
 import math
+import shutil
 import warnings
 from pathlib import Path
 from typing import Any
@@ -98,22 +99,33 @@ def simulate(
     attrs = run_attrs(config, scene, dt) | {"backend": model.backend}
     state, step0 = model.initial_state(), 0
     if output is None:
+        if config.branch_from is not None:
+            raise ConfigError(
+                f"branch_from={config.branch_from}: a branch goes on from that run's frames, "
+                "copied into its own result file: give simulate() an output"
+            )
         writer = MemoryWriter(every, spec)
     else:
         resume_from = None
         if Path(output).exists() and config.resume and _killed_before_first_batch(output):
             Path(output).unlink()  # it holds no frame: nothing to resume, start afresh
-        if Path(output).exists() and config.resume:
-            step0, X, D, P, memory = _resume_point(output, attrs["config"])
-            state = State(X, D, P)
-            if hasattr(stepper, "recall"):
-                stepper.recall(memory)
-            resume_from = step0 * dt
-        elif Path(output).exists() and not config.output.overwrite:
+        exists, point = Path(output).exists(), None
+        if exists and config.resume:
+            point = _resume_point(output, attrs["config"])
+        elif exists and not config.output.overwrite:
             raise ConfigError(
                 f"{output} exists: pass resume=true to continue that run from its checkpoint, "
                 "or output.overwrite=true to replace it"
             )
+        elif config.branch_from is not None:
+            point = _branch(config.branch_from, output, attrs["config"], scene)
+            attrs |= {"branched_from": str(config.branch_from), "branched_at_s": point[0] * dt}
+        if point is not None:
+            step0, X, D, P, memory = point
+            state = State(X, D, P)
+            if hasattr(stepper, "recall"):
+                stepper.recall(memory)
+            resume_from = step0 * dt
         writer = NetCDFWriter(
             output,
             every,
@@ -171,7 +183,7 @@ def _comparable(config_yaml: str) -> dict:
     """A stored config, completed with the defaults of keys added since it was written,
     without the keys a resumed run may change."""
     c = _full(config_yaml)
-    for key in ("t_end", "resume", "stop"):  # where to stop, not how to get there
+    for key in ("t_end", "resume", "stop", "branch_from"):  # not how to get there
         c.pop(key, None)
     c.get("output", {}).pop("overwrite", None)
     c.get("output", {}).pop("progress", None)
@@ -220,14 +232,8 @@ def _resume_point(output: str | Path, config_yaml: str):
     ckpt = checkpoint_path(output)
     if not ckpt.exists():
         raise ConfigError(f"cannot resume {output}: no checkpoint {ckpt} beside it")
-    with xr.open_dataset(output, engine="h5netcdf") as ds:
-        stored = ds.attrs.get("config", "")
-    was, now = _comparable(stored), _comparable(config_yaml)
-    radii = [_full(c)["output"]["flux"]["radii"] for c in (stored, config_yaml)]
-    if radii[0] and radii[0] != radii[1]:  # a result that records none may start to
-        was["output"]["flux"]["radii"], now["output"]["flux"]["radii"] = radii
-    if was != now:
-        changed = ", ".join(f"{k} = {a!r} there, {b!r} now" for k, a, b in _differences(was, now))
+    changed = _changes(_stored_config(output), config_yaml)
+    if changed:
         raise ConfigError(
             f"cannot resume {output}: it was made with a different configuration ({changed}; "
             "on resume only t_end, stop, output.flush_every and solver.merge may change, and "
@@ -235,6 +241,78 @@ def _resume_point(output: str | Path, config_yaml: str):
             "or start afresh"
         )
     return load_checkpoint(ckpt)
+
+
+def _branch(source: str | Path, output: str | Path, config_yaml: str, scene):
+    """Start ``output`` as a copy of the run ``source`` (a job directory or result file) up
+    to its checkpoint, and return that checkpoint.  The two runs must be the same but for
+    polymorph and motor schedules, and a schedule that differs must begin after the
+    checkpoint in both: then the copy is exactly what this run would have computed."""
+    src = Path(source)
+    if src.is_dir():
+        src = src / Path(output).name
+    ckpt = checkpoint_path(src)
+    if not (src.exists() and ckpt.exists()):
+        raise ConfigError(
+            f"branch_from={source}: no result with a checkpoint there ({src} and {ckpt})"
+        )
+    stored = _stored_config(src)
+    changed = _changes(stored, config_yaml, free=_SCHEDULES)
+    if changed:
+        raise ConfigError(
+            f"branch_from={source}: that run differs in more than its schedules ({changed}; "
+            "a branch may change only polymorph.* and motor.schedule, follow_polymorph)"
+        )
+    step, X, D, P, memory = load_checkpoint(ckpt)
+    t = step * to_config(OmegaConf.create(stored)).solver.dt
+    theirs = build_scene_from(to_config(OmegaConf.create(stored))).flagella
+    for i, (a, b) in enumerate(zip(theirs, scene.flagella, strict=True)):
+        events = (_schedules(a), _schedules(b))
+        first = min(_first_event(a), _first_event(b))
+        if events[0] != events[1] and first <= t:
+            raise ConfigError(
+                f"branch_from={source}: flagellum {i}'s polymorph or motor schedule differs "
+                f"from that run's and begins at {first:g} s, not after its checkpoint at "
+                f"{t:g} s: branch from a run checkpointed before {first:g} s"
+            )
+    Path(output).parent.mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(src, output)
+    shutil.copyfile(ckpt, checkpoint_path(output))
+    log.info("branched from %s at t = %g s", src, t)
+    return step, X, D, P, memory
+
+
+# the keys of what happens at set times: a branch may change them where they begin later
+_SCHEDULES = ("polymorph", "motor.schedule", "motor.follow_polymorph")
+
+
+def _schedules(flagellum) -> tuple:
+    motor = flagellum.motor.schedule if flagellum.motor is not None else ()
+    return flagellum.polymorph, motor
+
+
+def _first_event(flagellum) -> float:
+    """When the first of a flagellum's polymorph and motor steps begins (s; inf: none)."""
+    polymorph, motor = _schedules(flagellum)
+    times = [t for t, _ in motor] + list(polymorph.times if polymorph is not None else ())
+    return min(times, default=math.inf)
+
+
+def _stored_config(result: str | Path) -> str:
+    with xr.open_dataset(result, engine="h5netcdf") as ds:
+        return ds.attrs.get("config", "")
+
+
+def _changes(stored: str, config_yaml: str, free: tuple[str, ...] = ()) -> str:
+    """What differs between a stored config and this one ('' if nothing) where it decides
+    how a run steps, leaving out the dotted keys ``free``."""
+    was, now = _comparable(stored), _comparable(config_yaml)
+    radii = [_full(c)["output"]["flux"]["radii"] for c in (stored, config_yaml)]
+    if radii[0] and radii[0] != radii[1]:  # a result that records none may start to
+        was["output"]["flux"]["radii"], now["output"]["flux"]["radii"] = radii
+    differences = _differences(was, now)
+    kept = [d for d in differences if not any(d[0] == k or d[0].startswith(k + ".") for k in free)]
+    return ", ".join(f"{k} = {a!r} there, {b!r} now" for k, a, b in kept)
 
 
 def _differences(a: dict, b: dict, prefix: str = "") -> list[tuple[str, Any, Any]]:

@@ -327,3 +327,45 @@ def test_a_run_archived_and_restored_on_another_machine_resumes_to_the_same_answ
     np.testing.assert_array_equal(ds.time.values, whole.time.values)
     np.testing.assert_array_equal(ds.X.values, whole.X.values.astype(np.float32))
     np.testing.assert_array_equal(ds.flux.values, whole.flux.values)
+
+
+def test_a_run_branched_from_another_ends_where_its_own_config_run_from_the_start_does(tmp_path):
+    """``branch_from``: as Fig. 13 is Fig. 12 with one more flagellum reversing, a run that
+    differs from another only in a schedule that begins after that run's checkpoint starts
+    from it, and ends where its config run from t = 0 does; a branch whose schedules part
+    before the checkpoint, or that changes anything else, is refused, saying which."""
+    cfg = {
+        **TINY,
+        "scene": {"layout": "parallel"},
+        "solver": {"integrator": "implicit", "dt": 2e-5},
+        "output": {"every": 2e-4, "flush_every": 1},
+        "t_end": 1.6e-3,
+        "polymorph": {"start": 1.2e-3, "flagella": [0], "kink_speed": 1e3},
+    }
+    both = {**cfg, "polymorph": {**cfg["polymorph"], "flagella": [0, 1]}}
+    source = tmp_path / "fig12" / "result.h5"
+    flagsim.simulate({**cfg, "t_end": 1e-3}, output=source)  # at a refresh
+    out = tmp_path / "fig13" / "result.h5"
+    branched = flagsim.simulate({**both, "branch_from": str(source.parent)}, output=out)
+    whole = flagsim.simulate(both)
+    np.testing.assert_array_equal(branched.time.values, whole.time.values)
+    np.testing.assert_array_equal(branched.X.values, whole.X.values)
+    assert branched.attrs["branched_at_s"] == pytest.approx(1e-3)
+    assert "flagella:\n  - 0\n  - 1" in branched.attrs["config"]
+    one = flagsim.simulate(cfg)  # the branch did change the run after the checkpoint
+    assert np.abs(one.X.values[-1] - whole.X.values[-1]).max() > 0.01
+    resumed = flagsim.simulate({**both, "resume": True}, output=out)  # a branch resumes as itself
+    np.testing.assert_array_equal(resumed.X.values, whole.X.values)
+    early = {**cfg, "polymorph": {**both["polymorph"], "start": 8e-4}}
+    with pytest.raises(
+        ConfigError, match=r"flagellum 0's .* begins at 0\.0008 s, not after .* 0\.001 s"
+    ):
+        flagsim.simulate({**early, "branch_from": str(source)}, output=tmp_path / "x.h5")
+    with pytest.raises(ConfigError, match=r"more than its schedules \(motor\.rate = 100\.0 there"):
+        flagsim.simulate(
+            {**both, "motor": {"rate": 50.0}, "branch_from": str(source)}, output=tmp_path / "y.h5"
+        )
+    with pytest.raises(ConfigError, match=r"give simulate\(\) an output"):
+        flagsim.simulate({**both, "branch_from": str(source)})
+    with pytest.raises(ConfigError, match="no result with a checkpoint"):
+        flagsim.simulate({**both, "branch_from": str(tmp_path)}, output=tmp_path / "z.h5")

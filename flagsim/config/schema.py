@@ -226,6 +226,9 @@ class Config:
     stop: StopConfig = field(default_factory=StopConfig)
     t_end: float = 0.01  # simulated time, s
     resume: bool = False  # continue an existing result from its checkpoint (same config)
+    # start from the checkpoint of another run (its job directory or result file) that this
+    # one repeats up to there: only schedules that begin after it may differ (docs/analysis.md)
+    branch_from: str | None = None
 
 
 def register() -> None:
