@@ -97,35 +97,23 @@ def simulate(
         scene, flux_disk(config, scene), config.output.triads, stepper, config.output.flux.radii
     )
     attrs = run_attrs(config, scene, dt) | {"backend": model.backend}
-    state, step0 = model.initial_state(), 0
+    state, step0, point = model.initial_state(), 0, None
+    if output is not None:
+        point, more = _starting_point(config, output, attrs["config"], scene)
+        attrs |= more
+    elif config.branch_from is not None:
+        raise ConfigError(
+            f"branch_from={config.branch_from}: a branch goes on from that run's frames, "
+            "copied into its own result file: give simulate() an output"
+        )
+    if point is not None:
+        step0, X, D, P, memory = point
+        state = State(X, D, P)
+        if hasattr(stepper, "recall"):
+            stepper.recall(memory)
     if output is None:
-        if config.branch_from is not None:
-            raise ConfigError(
-                f"branch_from={config.branch_from}: a branch goes on from that run's frames, "
-                "copied into its own result file: give simulate() an output"
-            )
         writer = MemoryWriter(every, spec)
     else:
-        resume_from = None
-        if Path(output).exists() and config.resume and _killed_before_first_batch(output):
-            Path(output).unlink()  # it holds no frame: nothing to resume, start afresh
-        exists, point = Path(output).exists(), None
-        if exists and config.resume:
-            point = _resume_point(output, attrs["config"])
-        elif exists and not config.output.overwrite:
-            raise ConfigError(
-                f"{output} exists: pass resume=true to continue that run from its checkpoint, "
-                "or output.overwrite=true to replace it"
-            )
-        elif config.branch_from is not None:
-            point = _branch(config.branch_from, output, attrs["config"], scene)
-            attrs |= {"branched_from": str(config.branch_from), "branched_at_s": point[0] * dt}
-        if point is not None:
-            step0, X, D, P, memory = point
-            state = State(X, D, P)
-            if hasattr(stepper, "recall"):
-                stepper.recall(memory)
-            resume_from = step0 * dt
         writer = NetCDFWriter(
             output,
             every,
@@ -133,7 +121,7 @@ def simulate(
             attrs,
             flush_every=config.output.flush_every,
             checkpoint=checkpoint_path(output),
-            resume_from=resume_from,
+            resume_from=None if point is None else step0 * dt,
         )
     callbacks = [BlowupGuard(min(every, 100), config.solver.max_strain), writer]
     if config.stop.bundled_for is not None:
@@ -171,6 +159,26 @@ def backend(requested: str) -> str:
     )
     log.info("Stokes sums on %s%s (solver.backend=%s)", chosen, note, requested)
     return chosen
+
+
+def _starting_point(config: Config, output: str | Path, config_yaml: str, scene):
+    """Where a run into ``output`` starts: (None: at t = 0, or the checkpoint (step, X, D,
+    P, stepper memory) of the result it resumes or branches from; attributes to add)."""
+    if Path(output).exists() and config.resume and _killed_before_first_batch(output):
+        Path(output).unlink()  # it holds no frame: nothing to resume, start afresh
+    exists = Path(output).exists()
+    if exists and config.resume:
+        return _resume_point(output, config_yaml), {}
+    if exists and not config.output.overwrite:
+        raise ConfigError(
+            f"{output} exists: pass resume=true to continue that run from its checkpoint, "
+            "or output.overwrite=true to replace it"
+        )
+    if config.branch_from is None:
+        return None, {}
+    point = _branch(config.branch_from, output, config_yaml, scene)
+    t = point[0] * config.solver.dt
+    return point, {"branched_from": str(config.branch_from), "branched_at_s": t}
 
 
 def _full(config_yaml: str) -> dict:

@@ -316,12 +316,14 @@ def test_a_substep_that_brings_many_shallow_new_contacts_is_rejected():
         state, t = State(data["X"], data["D"], np.zeros((0, 3))), float(data["t"])
         rejected = stepper.rejected
         summed[overlap] = 0.0
-        for _ in range(70):  # the overshoot came at the 50th step, 0.465 s
+        for _ in range(10):  # the overshoot comes with the first substep
             state = stepper(model, state, t, dt)
             t += dt
             pairs = close_pairs(state.X, sc.owner, sc.contact.distance)
             d = np.linalg.norm(state.X[pairs[:, 0]] - state.X[pairs[:, 1]], axis=1)
             summed[overlap] = max(summed[overlap], (1 - d / sc.contact.distance).sum())
+            if summed[overlap] > 0.2:
+                break  # what follows an overshoot is not this test's
         if overlap < 1:
             assert stepper.rejected > rejected
     assert summed[1.0] > 0.2  # the overshoot, as in the run
@@ -358,12 +360,14 @@ def test_a_bundle_substep_that_pushes_new_points_deep_into_contact_is_rejected()
             stepper.rejected,
         )
         closest[overlap] = sc.contact.distance
-        for _ in range(102):
+        for _ in range(32):  # the overshoot comes with the 27th step (1.335135 s)
             state = stepper(model, state, t, dt)
             t += dt
             pairs = close_pairs(state.X, sc.owner, sc.contact.distance)
             d = np.linalg.norm(state.X[pairs[:, 0]] - state.X[pairs[:, 1]], axis=1)
             closest[overlap] = min(closest[overlap], d.min(initial=np.inf))
+            if closest[overlap] < 0.85 * sc.contact.distance:
+                break  # what follows an overshoot is not this test's
         if overlap < 1:
             assert stepper.rejected > rejected
     assert closest[1.0] < 0.85 * sc.contact.distance  # the overshoot, as in the run
