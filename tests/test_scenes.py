@@ -167,21 +167,25 @@ def test_seeded_tracers_start_in_their_cylinder():
     assert np.all(np.hypot(P[:, 0], P[:, 1]) <= 1.0) and np.all((P[:, 2] >= 0) & (P[:, 2] <= 2))
 
 
-def test_four_ccw_flagella_on_the_ring_come_together():
-    """Fig. 8: four normal flagella turned CCW at 100 Hz on the 0.8644 um ring draw their tips
-    together.  Coarse (ds = 0.1 um) but full-length filaments, over the first 35 ms."""
-    cfg = {
-        **COARSE,
-        "t_end": 0.035,
-        "output": {"every": 2.5e-3},
-        "scene": {"layout": "ring", "n": 4, "radius": 0.8644},
+def test_flagella_interact_through_the_fluid_and_the_interaction_decays_as_a_dipoles():
+    """Two parallel flagella move unlike a lone one, the more the closer.  Each rod with its
+    point motor, which returns the tether's reaction to the fluid, puts no net force on it,
+    so a neighbour's flow falls off as a force dipole's, 1/r^2: from 10 to 100 um apart the
+    difference falls ~100x (a Stokeslet's 1/r: 10x).  Coarse, 5 ms."""
+    cfg = {**COARSE, "t_end": 5e-3, "output": {"every": 1e-3}}
+
+    def own_motion(scene: dict) -> np.ndarray:  # flagellum 0 about its motor, (time, point, xyz)
+        X = flagsim.simulate({**cfg, "scene": scene}).X.values[:, 0]
+        return X - X[0, 0]
+
+    alone = own_motion({"layout": "single"})
+    apart = {
+        sep: np.abs(own_motion({"layout": "parallel", "separation": sep}) - alone).max()
+        for sep in (1.2, 10.0, 100.0)
     }
-    ds = flagsim.simulate(cfg)
-    tips = ds.tip.values
-    pairs = np.linalg.norm(tips[:, :, None] - tips[:, None, :], axis=-1)[:, *np.triu_indices(4, 1)]
-    mean = pairs.mean(axis=1)
-    assert mean[-1] < 0.95 * mean[0]
-    assert mean[-1] < mean[len(mean) // 2] - 0.04  # still closing at the end
+    assert apart[1.2] > 0.03  # um: a neighbour 1.2 um away (Fig. 10's) matters
+    assert apart[1.2] > 20 * apart[10.0]
+    assert apart[10.0] > 50 * apart[100.0]
 
 
 def test_the_cell_list_finds_exactly_the_close_pairs_of_different_flagella():
