@@ -2,6 +2,7 @@
 
 import itertools
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -44,9 +45,14 @@ def sensible(ds):
         ("300 Hz motor", {"flagellum": L3, "motor": {"rate": 300.0}}),
         ("0.5 um filament", {"flagellum": {"filament": {"length": 0.5}}}),
         ("20 um filament", {"flagellum": {"filament": {"length": 20.0}}, "t_end": 0.003}),
-        (
+        (  # anchored: the point motor's reaction, in a blob over the hook, winds the hook's
+            # segment 150 deg against the motor by 5 ms (the guard stops it, naming the motor)
             "large blob, eps = 8 ds",
-            {"flagellum": L3, "discretization": {"ds": 0.1, "eps_over_ds": 8}},
+            {
+                "flagellum": L3,
+                "discretization": {"ds": 0.1, "eps_over_ds": 8},
+                "motor": {"tether_reaction_on_fluid": False},
+            },
         ),
         (
             "starting nearly in contact",
@@ -400,3 +406,39 @@ def test_a_substep_that_pushes_new_points_deep_into_contact_is_rejected():
     assert not stepper._overlapping(model, state, moved([0.05]))
     touching = moved([0.0])
     assert not stepper._overlapping(model, touching, moved([0.08], touching))
+
+
+def test_a_coarse_hook_wound_up_against_its_motor_stops_the_run_saying_where():
+    """Two flagella 1.2 um apart at ds = 0.1 um (eps = 0.35 um), on point motors: each
+    neighbour's flow bends and winds the other's one-segment hook against its motor, the
+    segment's two triads turning from 20 toward 180 deg apart by 0.05 s (forward Euler at
+    1e-6 s the same, and it ran on through it; a lone flagellum does not), where the
+    discrete strain changes branch.  The guard stops the run at 150 deg, saying which
+    flagellum and node; the implicit stepper, were it to meet the branch change first as a
+    strain jump no substep removes, says where and how far its triads have turned."""
+    from flagsim.config.build import build_scene_from, to_config
+    from flagsim.dynamics.implicit import _where_strained
+    from flagsim.dynamics.rhs import Model
+    from flagsim.kernels.rod import strains
+
+    cfg = {
+        "discretization": {"ds": 0.1},
+        "solver": {"integrator": "implicit", "dt": 2e-5},
+        "t_end": 0.06,
+        "output": {"every": 1e-3},
+        "scene": {"layout": "parallel"},
+    }
+    with pytest.raises(
+        BlowupError, match=r"triads of one segment 1[5-8]\d deg apart .* flagellum [01], node 0"
+    ):
+        flagsim.simulate(cfg)
+    model = Model(build_scene_from(to_config(cfg)))
+    sc, state = model.scene, model.initial_state()
+    D = state.D[1].copy()  # flagellum 0's first free node turned 170 deg about its D^3
+    c, s = np.cos(np.radians(170)), np.sin(np.radians(170))
+    state.D[1] = np.stack([c * D[0] + s * D[1], -s * D[0] + c * D[1], D[2]])
+    omega, sigma = np.empty_like(model.omega), np.empty_like(model.sigma)
+    strains(state.X, state.D, sc.seg, sc.ds, omega, sigma)
+    said = _where_strained(sc, state, sigma)
+    assert re.search(r"flagellum 0 to .* where its triads are 1[2-8]\d deg apart", said), said
+    assert "discretization.hook_ds" in said

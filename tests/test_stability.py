@@ -83,6 +83,14 @@ def test_guard_tells_a_folded_hook_from_a_blow_up_and_names_a_contact(short_rod)
         guard(sim)
     assert sim.stop_reason == "blew up"
     model.sigma[:] = 0.0
+    guard(sim)  # the rod at rest passes
+    D = sim.state.D[1].copy()  # the hook's first free node turned 170 deg about its D^3
+    c, s_ = np.cos(np.radians(170)), np.sin(np.radians(170))
+    sim.state.D[1] = np.stack([c * D[0] + s_ * D[1], -s_ * D[0] + c * D[1], D[2]])
+    with pytest.raises(BlowupError, match=r"triads of one segment 1[5-8]\d deg apart"):
+        guard(sim)
+    assert sim.stop_reason == "hook folded"
+    sim.state.D[1] = D
     sim.state.X[5] = np.nan
     model.last_contact_t = sim.t
     with pytest.raises(BlowupError, match=r"in contact .* solver\.integrator=adaptive"):

@@ -392,6 +392,7 @@ class LinearlyImplicit:
         self._growing = 0  # substeps the jump has grown in a row
         self._strain_change = 0.0  # the last substep's change of the largest strain
         self._creeping_for = 0  # substeps it has grown by more than `creep` in a row
+        self._jumped_at = ""  # where the last rejected try jumped the strain (for errors)
         self.accepted = 0
         self.rejected = 0
         self.factorizations = 0
@@ -612,7 +613,9 @@ class LinearlyImplicit:
         before = np.abs(model.sigma).max(initial=0.0)  # of the state the substep left
         change = np.abs(sigma).max(initial=0.0) - before
         unsmooth = self._growing >= 2 or self._strain_change < 0
-        return bool(unsmooth and not change <= self.max_strain_jump), float(before), before + change
+        jumped = bool(unsmooth and not change <= self.max_strain_jump)
+        self._jumped_at = _where_strained(sc, new, sigma) if jumped else ""
+        return jumped, float(before), before + change
 
     def _creeping(self, before: float, after: float) -> bool:
         """Whether the largest shear/stretch strain has grown by more than ``creep`` a
@@ -736,10 +739,12 @@ class LinearlyImplicit:
     def _shorten(self, h: float, t: float, dt: float) -> None:
         self.h, self._held_for, self._growing, self._creeping_for = h / 2, 0, 0, 0
         if self.h < dt / 2**self.max_halvings:
+            why = self._jumped_at or (
+                "the rods are folding or blowing up there; check the scene, or lower solver.dt"
+            )
             raise BlowupError(
                 f"the implicit step failed at t = {t:.6g} s even at a substep of "
-                f"{h:.3g} s (dt / 2^{self.max_halvings}): the rods are folding or "
-                "blowing up there; check the scene, or lower solver.dt"
+                f"{h:.3g} s (dt / 2^{self.max_halvings}): {why}"
             )
 
     def __call__(self, model: Model, state: State, t: float, dt: float) -> State:
@@ -752,6 +757,7 @@ class LinearlyImplicit:
         scheduled = step % self.refresh == 0
         self.h = min(self.h, dt)
         while t < t_end - 1e-9 * dt:
+            self._jumped_at = ""
             # the last substep lands on t_end; one that rounding alone makes shorter than
             # h would refactor the matrix for nothing
             h = self.h if t + self.h < t_end + 1e-9 * dt else t_end - t
@@ -777,6 +783,30 @@ class LinearlyImplicit:
                 if self._held_for >= self.hold:
                     self.h, self._held_for = 2 * self.h, 0
         return state
+
+
+def _where_strained(sc: Scene, state: State, sigma: np.ndarray) -> str:
+    """Where ``state``'s largest shear/stretch strain ``sigma`` (S, 3) sits, and why, in
+    words.  A jump that no shorter substep removes is a segment whose two triads have
+    turned about 180 deg apart, where the discrete strain changes branch: past what one
+    segment of the rod represents (a coarse hook bent and wound against its motor by its
+    neighbour's flow: two flagella 1.2 um apart at ds = 0.1 um, 0.053 s; at ds = 0.06 um
+    with hook_ds = 0.03 um that segment's triads are 97 deg apart at 0.06 s)."""
+    k = int(np.abs(sigma).max(axis=1).argmax())
+    i = int(sc.seg[k])
+    turn = math.degrees(
+        math.acos(np.clip((np.trace(state.D[i] @ state.D[i + 1].T) - 1) / 2, -1, 1))
+    )
+    where = (
+        f"the last try strained flagellum {int(sc.owner[i])} to {np.abs(sigma[k]).max():.2g} "
+        f"at s = {sc.s[i] + 0.5 * sc.ds[k]:.2g} um, where its triads are {turn:.0f} deg apart"
+    )
+    if turn > 120:
+        return (
+            f"{where}, past what one segment of the rod represents (a hook bent or wound up "
+            "against its motor?): resolve it finer (discretization.hook_ds) or check the scene"
+        )
+    return f"{where}: the rods are folding or blowing up there; check the scene, or lower solver.dt"
 
 
 def _moved(model: Model, state: State, dq: np.ndarray, h: float, U, t1: float) -> State:

@@ -17,12 +17,18 @@ __all__ = ["BlowupError", "BlowupGuard"]
 # ~97 % of it into shear and stretch.
 MAX_SHEAR_STRETCH_SHARE = 0.5
 ENERGY_FLOOR = 1e-12  # g um^2/s^2: below it the shares are round-off
+# The two triads of one segment turned this far apart: past what one segment of the rod
+# represents, and near 180 deg its discrete strains change branch, a jump no step removes.
+# A coarse pair's hooks bent and wound against their motors got there by 0.04 s (two
+# flagella 1.2 um apart at ds = 0.1 um, from 20 deg at rest), and Euler ran on through it.
+# At the paper's spacing a segment turns a few degrees.
+MAX_SEGMENT_TURN_DEG = 150.0
 
 
 class BlowupGuard:
     """Every ``every`` steps check the state is finite, shear/stretch stay below
-    ``max_strain``, and shear + stretch hold less than MAX_SHEAR_STRETCH_SHARE of the elastic
-    energy.
+    ``max_strain``, no segment's triads turn more than MAX_SEGMENT_TURN_DEG apart, and shear +
+    stretch hold less than MAX_SHEAR_STRETCH_SHARE of the elastic energy.
 
     Uses the strains the last right-hand side left in the model, so it costs almost nothing.
     """
@@ -37,7 +43,12 @@ class BlowupGuard:
         strain = np.abs(model.sigma).max(axis=1)
         bad_s = ~(strain <= self.max_strain)
         sc = model.scene
-        if not (bad_x.any() or bad_s.any()):
+        D = sim.state.D
+        turn = np.degrees(
+            np.arccos(np.clip((np.einsum("kij,kij->k", D[sc.seg], D[sc.seg + 1]) - 1) / 2, -1, 1))
+        )
+        bad_t = ~(turn <= MAX_SEGMENT_TURN_DEG)
+        if not (bad_x.any() or bad_s.any() or bad_t.any()):
             e = energies(model.omega, model.sigma, sc.a, sc.b, model.omega0, sc.ds).sum(axis=0)
             share = (e[2] + e[3]) / max(e.sum(), ENERGY_FLOOR)
             if share > MAX_SHEAR_STRETCH_SHARE:
@@ -66,8 +77,14 @@ class BlowupGuard:
                     "solver.integrator=adaptive, which finds the smaller step by itself."
                 )
         else:
-            node = int(sc.seg[np.flatnonzero(bad_s)[0]])
-            what = f"shear/stretch strain {strain[bad_s][0]:.3g} > {self.max_strain}"
+            k = int(np.flatnonzero(bad_s)[0]) if bad_s.any() else int(np.nanargmax(turn))
+            node = int(sc.seg[k])
+            what = (
+                f"shear/stretch strain {strain[k]:.3g} > {self.max_strain}"
+                if bad_s[k]
+                else f"the triads of one segment {turn[k]:.0f} deg apart (> "
+                f"{MAX_SEGMENT_TURN_DEG:.0f}: past what one segment represents)"
+            )
             advice = (
                 "Either the step is unstable (reduce solver.dt, for example halve it) or the "
                 "rod itself folds there, as a coarse or soft hook can after a motor reversal: "
@@ -76,7 +93,7 @@ class BlowupGuard:
             )
         f = int(np.searchsorted(sc.offsets, node, side="right") - 1)
         # a fold of the hook alone (an unstable step strains the whole rod at once)
-        bad_nodes = sc.seg[np.flatnonzero(bad_s)] - sc.offsets[f]
+        bad_nodes = sc.seg[np.flatnonzero(bad_s | bad_t)] - sc.offsets[f]
         on_hook = not bad_x.any() and bool(
             np.all((0 <= bad_nodes) & (bad_nodes <= hook_segments(sc, f)))
         )
