@@ -272,8 +272,9 @@ def _branch(source: str | Path, output: str | Path, config_yaml: str, scene):
             "a branch may change only polymorph.* and motor.schedule, follow_polymorph)"
         )
     step, X, D, P, memory = load_checkpoint(ckpt)
-    t = step * to_config(OmegaConf.create(stored)).solver.dt
-    theirs = build_scene_from(to_config(OmegaConf.create(stored))).flagella
+    their_config = to_config(OmegaConf.create(stored))
+    t = step * their_config.solver.dt
+    theirs = build_scene_from(their_config).flagella
     for i, (a, b) in enumerate(zip(theirs, scene.flagella, strict=True)):
         events = (_schedules(a), _schedules(b))
         first = min(_first_event(a), _first_event(b))

@@ -72,6 +72,7 @@ from flagsim.kernels.implicit import (
     term_products,
 )
 from flagsim.kernels.rod import corotate, rotate_frames, strains
+from flagsim.model.geometry import segment_turns
 from flagsim.model.scene import Scene
 
 
@@ -794,9 +795,7 @@ def _where_strained(sc: Scene, state: State, sigma: np.ndarray) -> str:
     with hook_ds = 0.03 um that segment's triads are 97 deg apart at 0.06 s)."""
     k = int(np.abs(sigma).max(axis=1).argmax())
     i = int(sc.seg[k])
-    turn = math.degrees(
-        math.acos(np.clip((np.trace(state.D[i] @ state.D[i + 1].T) - 1) / 2, -1, 1))
-    )
+    turn = float(segment_turns(state.D, sc.seg[k : k + 1])[0])
     where = (
         f"the last try strained flagellum {int(sc.owner[i])} to {np.abs(sigma[k]).max():.2g} "
         f"at s = {sc.s[i] + 0.5 * sc.ds[k]:.2g} um, where its triads are {turn:.0f} deg apart"

@@ -129,3 +129,11 @@ def reference_rod(
     strains(X, D, seg, ds, omega0, sigma)
     n_hook = int(np.count_nonzero(0.5 * (s[:-1] + s[1:]) < hook_length))
     return ReferenceRod(X=X, D=D, s=s, omega0=omega0, ds=ds, n_hook=n_hook)
+
+
+def segment_turns(D: np.ndarray, seg: np.ndarray) -> np.ndarray:
+    """Angle (deg) between the two triads of each segment (first nodes ``seg``) of triads D
+    (N, 3, 3): a few degrees at the paper's spacing; near 180 the discrete strains change
+    branch."""
+    cos = (np.einsum("kij,kij->k", D[seg], D[seg + 1]) - 1.0) / 2.0
+    return np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))

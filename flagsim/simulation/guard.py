@@ -6,6 +6,7 @@ import numpy as np
 
 from flagsim.dynamics.steppers import BlowupError
 from flagsim.kernels.rod import energies
+from flagsim.model.geometry import segment_turns
 from flagsim.model.scene import hook_segments
 
 __all__ = ["BlowupError", "BlowupGuard"]
@@ -43,10 +44,7 @@ class BlowupGuard:
         strain = np.abs(model.sigma).max(axis=1)
         bad_s = ~(strain <= self.max_strain)
         sc = model.scene
-        D = sim.state.D
-        turn = np.degrees(
-            np.arccos(np.clip((np.einsum("kij,kij->k", D[sc.seg], D[sc.seg + 1]) - 1) / 2, -1, 1))
-        )
+        turn = segment_turns(sim.state.D, sc.seg)
         bad_t = ~(turn <= MAX_SEGMENT_TURN_DEG)
         if not (bad_x.any() or bad_s.any() or bad_t.any()):
             e = energies(model.omega, model.sigma, sc.a, sc.b, model.omega0, sc.ds).sum(axis=0)
