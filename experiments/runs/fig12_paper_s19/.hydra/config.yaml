@@ -69,7 +69,7 @@ solver:
 output:
   every: 0.005
   file: result.h5
-  flush_every: 10
+  flush_every: 1
   overwrite: false
   triads: false
   flux:
@@ -84,3 +84,4 @@ stop:
   bundle_distance: 0.5
 t_end: 1.6
 resume: true
+branch_from: null

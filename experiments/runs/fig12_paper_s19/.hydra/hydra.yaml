@@ -127,11 +127,12 @@ hydra:
     - experiment=fig12
     - t_end=1.6
     - output.progress=false
+    - output.flush_every=1
     - resume=true
   job:
     name: flagsim
     chdir: null
-    override_dirname: experiment=fig12,output.progress=false,resume=true,t_end=1.6
+    override_dirname: experiment=fig12,output.flush_every=1,output.progress=false,resume=true,t_end=1.6
     id: ???
     num: ???
     config_name: config
