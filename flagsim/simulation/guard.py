@@ -31,7 +31,8 @@ class BlowupGuard:
     ``max_strain``, no segment's triads turn more than MAX_SEGMENT_TURN_DEG apart, and shear +
     stretch hold less than MAX_SHEAR_STRETCH_SHARE of the elastic energy.
 
-    Uses the strains the last right-hand side left in the model, so it costs almost nothing.
+    Uses the strains the last right-hand side left in the model and one pass over the
+    state's triads, so it costs almost nothing.
     """
 
     def __init__(self, every: int, max_strain: float = 1.0):
