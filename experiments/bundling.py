@@ -8,7 +8,9 @@ closest approach of two flagella and where it is (arclength s from each motor), 
 contact force and the flux through the default disk; with ``--against``, the largest
 distance of any tip from the same tip in another run of the scene (um); with ``--to F``,
 each other flagellum's tip distance to flagellum F's (Fig. 14's curves: F = -1, the
-central one of Figs. 12-13).
+central one of Figs. 12-13), and below the table when each tip that had come within
+0.5 um of F's left past 1 um, how far it went and when it came back within 0.5 um
+(flagsim.analysis.metrics.excursions).
 """
 
 from __future__ import annotations
@@ -19,7 +21,14 @@ import itertools
 import numpy as np
 import xarray as xr
 
-from flagsim.analysis.metrics import BUNDLE_UM, MEET_UM, summary, suspect_frames, tip_distances
+from flagsim.analysis.metrics import (
+    BUNDLE_UM,
+    MEET_UM,
+    excursions,
+    summary,
+    suspect_frames,
+    tip_distances,
+)
 
 
 def closest_points(X: np.ndarray, s: np.ndarray) -> tuple[float, str]:
@@ -83,6 +92,27 @@ def main(argv: list[str] | None = None) -> None:
         ds = ds.load()
     print(table(ds, a.every, other, a.to))
     print("\n" + footer(ds))
+    if a.to is not None:
+        print(departures(ds, a.to))
+
+
+def departures(ds: xr.Dataset, to: int) -> str:
+    """Each tip's excursions away from flagellum ``to``'s tip, one line per flagellum."""
+    tip, t = ds.tip.values, ds.time.values
+    f = to % tip.shape[1]
+    lines = []
+    for k in range(tip.shape[1]):
+        if k == f:
+            continue
+        d = np.linalg.norm(tip[:, k] - tip[:, f], axis=-1)
+        trips = [
+            f"left at {a:.3f} s, {far:.2f} um at most, "
+            + (f"back at {b:.3f} s" if np.isfinite(b) else f"not back by {t[-1]:.3f} s")
+            for a, far, b in excursions(t, d)
+        ]
+        # numbered from 1, as in the figures' legends and the paper
+        lines.append(f"tip {k + 1} to tip {f + 1}: " + ("; ".join(trips) or "never left"))
+    return "\n".join(lines)
 
 
 def footer(ds: xr.Dataset) -> str:

@@ -19,7 +19,7 @@ from flagsim.dynamics.integrators import make_stepper
 from flagsim.dynamics.rhs import Model, State, cuda_available, resolve_backend, simulated_cuda
 from flagsim.dynamics.stability import euler_limit, step_limit
 from flagsim.simulation.diagnostics import FrameSpec
-from flagsim.simulation.guard import BlowupGuard
+from flagsim.simulation.guard import BlowupGuard, check_interval
 from flagsim.simulation.loop import Simulation, steps_between
 from flagsim.simulation.output import MemoryWriter, NetCDFWriter, load_checkpoint
 from flagsim.simulation.progress import Progress, ProgressLog, interactive
@@ -123,7 +123,7 @@ def simulate(
             checkpoint=checkpoint_path(output),
             resume_from=None if point is None else step0 * dt,
         )
-    callbacks = [BlowupGuard(min(every, 100), config.solver.max_strain), writer]
+    callbacks = [BlowupGuard(check_interval(dt, every), config.solver.max_strain), writer]
     if config.stop.bundled_for is not None:
         since = None if output is None or not step0 else _bundled_since(output, step0 * dt, config)
         tips = scene.offsets[1:] - 1

@@ -198,19 +198,44 @@ def _bundling(result, *args) -> str:
     return subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
 
 
-def test_hook_strain_reads_the_motor_segments_strain_off_the_triads():
-    """`experiments/hook_strain.py` on a made-up frame: the rest state with every node past
+def test_hook_strain_reads_the_motor_segments_strain_and_turn_off_the_triads():
+    """`experiments/hook_strain.py` on made-up frames: the rest state with every node past
     the motor shifted by 1e-4 um along the motor axis (the hook's) stretches the motor's
     segment alone, by that shift's share along the segment over its length (it leans 1 deg
-    off the axis), no other segment strained, all of the elastic energy in stretch."""
+    off the axis), no other segment strained, all of the elastic energy in stretch; the
+    rest state with the first free node's triad turned 90 deg about the motor's D^3 from
+    the motor's triad reads a motor segment turned by 90 deg."""
     cfg = {"t_end": 0.0, "discretization": {"ds": 0.1}, "output": {"triads": True}}
     rest = flagsim.simulate({**cfg, "solver": {"integrator": "euler", "dt": 1e-6}})
     moved = rest.copy(deep=True)
     moved["X"][0, 0, 1:, 2] += 1e-3 * 0.1  # the motor axis is +z
-    ds = xr.concat([rest, moved.assign_coords(time=[1e-3])], dim="time")
+    turned = rest.copy(deep=True)
+    d1, d2, d3 = rest.D.values[0, 0, 0]
+    turned["D"][0, 0, 1] = np.stack([d2, -d1, d3])
+    frames = [
+        rest,
+        *(f.assign_coords(time=[t]) for f, t in [(rest, 5e-4), (moved, 1e-3), (turned, 2e-3)]),
+    ]
     hook_strain = _experiment("hook_strain")
-    ((t, motor, other, share, torque),) = hook_strain.rows(ds, 0)
+    at_rest, stretched, wound = hook_strain.rows(xr.concat(frames, dim="time"), 0)
+    t, motor, other, turn, other_turn, share, torque = stretched
     assert t == 1e-3 and torque == 0.0
     d = rest.X.values[0, 0, 1] - rest.X.values[0, 0, 0]  # the segment, along its D3 at rest
     assert motor == pytest.approx(1e-4 * d[2] / (d @ d), rel=1e-6)
     assert other < 1e-9 and share == pytest.approx(1.0, abs=1e-6)
+    assert (turn, other_turn) == at_rest[3:5]  # moving the nodes leaves the triads
+    assert wound[3] == pytest.approx(90.0, abs=1e-9) and at_rest[3] != pytest.approx(90.0)
+
+
+def test_excursions_count_a_tip_leaving_past_the_far_threshold_and_back_within_the_near():
+    """Fig. 14's departure and return, read off a made-up distance: approaching from afar
+    is no departure, hovering between the thresholds none either; a trip past 1 um and
+    back within 0.5 um is one, with its farthest point; one not back by the end says NaN."""
+    from flagsim.analysis.metrics import excursions
+
+    t = np.arange(12) / 10
+    d = np.array([3.0, 2.0, 0.4, 0.6, 0.9, 0.45, 1.2, 4.0, 0.8, 0.5, 0.3, 1.5])
+    trips = excursions(t, d)
+    assert [(a, far) for a, far, _ in trips] == [(0.6, 4.0), (1.1, 1.5)]
+    assert trips[0][2] == pytest.approx(0.9) and np.isnan(trips[1][2])
+    assert excursions(t, np.full(12, 0.7)) == []  # never within: never left

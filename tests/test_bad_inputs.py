@@ -40,6 +40,11 @@ BAD = [
     ("a bundle that must hold for -1 s", ["stop.bundled_for=-1"], r"stop\.bundled_for must"),
     ("a cell body of negative radius", ["motor.body_radius=-0.5"], r"body_radius must be"),
     (
+        "a cell body smaller than the blob",
+        ["discretization.ds=0.1", "discretization.eps_over_ds=8", "motor.body_radius=0.5"],
+        r"body_radius \(0\.5 um\) is smaller than the blob \(eps = 0\.8 um\)",
+    ),
+    (
         "a cell body for an anchored motor",
         ["motor.body_radius=0.5", "motor.tether_reaction_on_fluid=false"],
         r"tether_reaction_on_fluid=false keeps it out",

@@ -54,6 +54,14 @@ def sensible(ds):
                 "motor": {"tether_reaction_on_fluid": False},
             },
         ),
+        (  # a body smaller than that blob is refused: 0.5 um blew up within 0.1 ms
+            "large blob on a cell body as wide",
+            {
+                "flagellum": L3,
+                "discretization": {"ds": 0.1, "eps_over_ds": 8},
+                "motor": {"body_radius": 0.8},
+            },
+        ),
         (
             "starting nearly in contact",
             {"flagellum": L3, "scene": {"layout": "parallel", "separation": 0.45}},
@@ -414,7 +422,9 @@ def test_a_coarse_hook_wound_up_against_its_motor_stops_the_run_saying_where():
     segment's two triads turning from 20 toward 180 deg apart by 0.05 s (forward Euler at
     1e-6 s the same, and it ran on through it; a lone flagellum does not), where the
     discrete strain changes branch.  The guard stops the run at 150 deg, saying which
-    flagellum and node; the implicit stepper, were it to meet the branch change first as a
+    flagellum and node, however far apart the frames (it checks every 0.1 ms: flagellum 1's
+    hook turns from 146 deg to past 180 within 2 ms, unseen by checks at the frames); the
+    implicit stepper, were it to meet the branch change first as a
     strain jump no substep removes, says where and how far its triads have turned."""
     from flagsim.config.build import build_scene_from, to_config
     from flagsim.dynamics.implicit import _where_strained
@@ -425,12 +435,10 @@ def test_a_coarse_hook_wound_up_against_its_motor_stops_the_run_saying_where():
         "discretization": {"ds": 0.1},
         "solver": {"integrator": "implicit", "dt": 2e-5},
         "t_end": 0.06,
-        "output": {"every": 1e-3},
+        "output": {"every": 2e-3},
         "scene": {"layout": "parallel"},
     }
-    with pytest.raises(
-        BlowupError, match=r"triads of one segment 1[5-8]\d deg apart .* flagellum [01], node 0"
-    ):
+    with pytest.raises(BlowupError, match=r"t = 0.03\d+ s .* segment 15\d deg apart .* node 0"):
         flagsim.simulate(cfg)
     model = Model(build_scene_from(to_config(cfg)))
     sc, state = model.scene, model.initial_state()

@@ -1,5 +1,7 @@
 """The solver knows its time-step limit, refuses to pass it, and stops clearly if it blows up."""
 
+import re
+
 import numpy as np
 import pytest
 import xarray as xr
@@ -55,9 +57,8 @@ def test_below_the_limit_runs_past_it_blows_up_and_stops_clearly(tmp_path):
     }
     with pytest.warns(UserWarning, match="stability limit"), pytest.raises(BlowupError) as e:
         flagsim.simulate(cfg, output=out)
-    message = str(e.value)
-    assert "blew up at t =" in message and "flagellum 0, node" in message
-    assert "reduce solver.dt" in message
+    message = str(e.value)  # by its strain or, soon after the start, its energy's shares
+    assert re.search(r"(blew up|went unstable) at t = .* reduce solver\.dt", message, re.I)
     with xr.open_dataset(out, engine="h5netcdf") as ds:  # the frames up to there are kept
         assert ds.sizes["time"] >= 1 and ds.attrs["complete"] == 0
         assert ds.attrs["stop_reason"] == "blew up"

@@ -108,6 +108,29 @@ def first_time(t: np.ndarray, flag: np.ndarray) -> float:
     return float(t[hits[0]]) if hits.size else float("nan")
 
 
+def excursions(
+    t: np.ndarray, d: np.ndarray, within: float = BUNDLE_UM, away: float = 2 * BUNDLE_UM
+) -> list[tuple[float, float, float]]:
+    """When a distance ``d`` (um) over times ``t`` (s) that had come within ``within`` went
+    past ``away`` and when it came back within ``within``: (left s, farthest um, back s;
+    NaN: not back by the last time) per excursion.  The gap between the two thresholds
+    keeps a tip that hovers near one from counting as leaving (Fig. 14's departure and
+    return of a reversing flagellum: a tip to the central one's)."""
+    out, joined, left, far = [], False, None, 0.0
+    for tk, dk in zip(t, d, strict=True):
+        if left is None and joined and dk >= away:
+            left, far = float(tk), float(dk)
+        elif left is not None:
+            far = max(far, float(dk))
+            if dk <= within:
+                out.append((left, far, float(tk)))
+                left = None
+        joined = joined or dk <= within
+    if left is not None:
+        out.append((left, far, float("nan")))
+    return out
+
+
 def summary(ds: xr.Dataset, meet: float = MEET_UM, bundle: float = BUNDLE_UM) -> dict:
     """Metrics of one run: steady flux and energies, axis tilt, bundle onset and completion,
     tips.  A result without frames (a job killed before its first) says so, and nothing

@@ -230,6 +230,14 @@ def check(c: Config) -> None:
             f"discretization.ds ({d.ds} um) leaves fewer than two segments on "
             f"a {fil.length + hook.length} um flagellum"
         )
+    eps = blob_size(c)
+    if 0 < c.motor.body_radius < eps:
+        errors.append(
+            f"motor.body_radius ({c.motor.body_radius} um) is smaller than the blob (eps = "
+            f"{eps:.3g} um), and a body smaller than the blob of the nodes it carries blows up "
+            "at any step (docs/modelling.md, 'A cell body'): use motor.body_radius >= "
+            f"{eps:.3g} or a smaller blob (discretization.eps_over_ds)"
+        )
     positive("solver.dt", c.solver.dt)
     if c.solver.integrator not in INTEGRATORS:
         errors.append(

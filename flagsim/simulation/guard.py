@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from flagsim.dynamics.steppers import BlowupError
@@ -24,6 +26,16 @@ ENERGY_FLOOR = 1e-12  # g um^2/s^2: below it the shares are round-off
 # flagella 1.2 um apart at ds = 0.1 um, from 20 deg at rest), and Euler ran on through it.
 # At the paper's spacing a segment turns a few degrees.
 MAX_SEGMENT_TURN_DEG = 150.0
+# Simulated time between two checks at most: that pair's wound hook turned from 146 deg to
+# past 180 within 2 ms (two checks of 100 implicit steps, where it read 73 deg, wrapped);
+# checked each 0.1 ms it cannot pass 150 unseen.
+MAX_CHECK_INTERVAL_S = 1e-4
+
+
+def check_interval(dt: float, output_every: int) -> int:
+    """Steps between two checks of the guard at step dt (s): at every output frame, every
+    100 steps and every MAX_CHECK_INTERVAL_S at most."""
+    return max(1, min(output_every, 100, int(MAX_CHECK_INTERVAL_S / dt)))
 
 
 class BlowupGuard:
@@ -56,7 +68,7 @@ class BlowupGuard:
                     f"simulation went unstable at t = {sim.t:.6g} s (step {sim.step}): shear and "
                     f"stretch hold {share:.0%} of the elastic energy (a physical rod: under 1 %), "
                     "the signature of a step past the stability limit that saturates instead of "
-                    f"diverging.  Reduce solver.dt (now {sim.dt:.3g} s), for example halve it.  "
+                    f"diverging: reduce solver.dt (now {sim.dt:.3g} s), for example halve it.  "
                     "Frames up to here are kept."
                 )
             return
@@ -124,12 +136,13 @@ def _point_motor_advice(scene, f: int) -> str:
     # 10.5 um filament the paper's Euler step settles at a 12 % shear of the motor's
     # segment and 5e4 pN nm; with a cell body the same rod holds 0.09 % and 2.3e3 pN nm.
     hook = scene.flagella[f].hook_length
+    body = max(0.5, math.ceil(scene.eps * 10) / 10)  # a body smaller than the blob is refused
     return (
         "The point motor is the likely cause: its tether's reaction enters the fluid at the "
         f"motor node's own blob (eps = {scene.eps:.3g} um, over the whole {hook:.3g} um hook), "
         "where it turns the fluid against the hook, and at large blobs the hook shears "
         "instead of turning (docs/modelling.md, 'A hook sheared by its own motor').  Rerun "
-        "with the reaction on a cell body (motor.body_radius=0.5) or kept out of the fluid "
+        f"with the reaction on a cell body (motor.body_radius={body:.3g}) or kept out of the fluid "
         "(motor.tether_reaction_on_fluid=false), or with a smaller blob "
         "(discretization.eps_over_ds); if the hook folds there too, it folds."
     )
