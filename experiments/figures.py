@@ -22,6 +22,8 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
+from flagsim.analysis.metrics import excursions
+
 
 def _open(path):
     return xr.open_dataset(path, engine="h5netcdf")
@@ -153,17 +155,21 @@ def fig9(datasets, ax, window: float = 0.05):
     ax.legend()
 
 
-def fig14(datasets, axes):
-    for ax, ds in zip(np.atleast_1d(axes), datasets, strict=False):
-        tip = ds.tip.values
+def fig14(datasets, axes, names):
+    """Each outer tip's distance to the central one; a tip that leaves is marked where it
+    passes 1 um (^) and where it is back within 0.5 um (v) (flagsim.analysis.metrics).
+    One panel per result, titled with its name (its job directory's)."""
+    for ax, ds, name in zip(np.atleast_1d(axes), datasets, names, strict=False):
+        t, tip = ds.time.values, ds.tip.values
         centre = tip.shape[1] - 1  # the central flagellum is the last
         for f in range(centre):
-            ax.plot(
-                ds.time,
-                np.linalg.norm(tip[:, f] - tip[:, centre], axis=-1),
-                label=f"tip {f + 1} to tip {centre + 1}",
-            )
-        ax.set(xlabel="time (s)", ylabel="distance (um)", title="Fig. 14")
+            d = np.linalg.norm(tip[:, f] - tip[:, centre], axis=-1)
+            (line,) = ax.plot(t, d, label=f"tip {f + 1} to tip {centre + 1}")
+            for left, _, back in excursions(t, d):
+                ax.plot(left, np.interp(left, t, d), "^", color=line.get_color())
+                if np.isfinite(back):
+                    ax.plot(back, np.interp(back, t, d), "v", color=line.get_color())
+        ax.set(xlabel="time (s)", ylabel="distance (um)", title=f"Fig. 14: {name}")
         ax.legend()
 
 
@@ -204,7 +210,7 @@ def main(argv=None):
         fig9([_open(i) for i in a.inputs], ax)
     else:
         fig, axes = plt.subplots(1, len(a.inputs), figsize=(6 * len(a.inputs), 4.5))
-        fig14([_open(i) for i in a.inputs], axes)
+        fig14([_open(i) for i in a.inputs], axes, [i.resolve().parent.name for i in a.inputs])
     fig.tight_layout()
     fig.savefig(out, dpi=110)
     print(f"wrote {out}")

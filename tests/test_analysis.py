@@ -239,3 +239,23 @@ def test_excursions_count_a_tip_leaving_past_the_far_threshold_and_back_within_t
     assert [(a, far) for a, far, _ in trips] == [(0.6, 4.0), (1.1, 1.5)]
     assert trips[0][2] == pytest.approx(0.9) and np.isnan(trips[1][2])
     assert excursions(t, np.full(12, 0.7)) == []  # never within: never left
+
+
+def test_bundling_and_fig14_read_a_tips_departure_and_return(tmp_path):
+    """Fig. 12's layout with tip 1 made up to join the central tip (0.3 um), leave (2 um)
+    and come back (0.2 um): `bundling.py --to -1` says when it left and came back, the
+    others (2.45 um away throughout) never joined, so never left; fig14 draws it."""
+    cfg = {"scene": {"layout": "central"}, "t_end": 0.0, "discretization": {"ds": 0.1}}
+    one = flagsim.simulate({**cfg, "solver": {"integrator": "euler", "dt": 1e-6}})
+    ds = xr.concat([one] * 4, dim="time").assign_coords(time=[0.0, 0.1, 0.2, 0.3])
+    tip = ds.tip.values.copy()
+    for k, away in [(1, 0.3), (2, 2.0), (3, 0.2)]:
+        tip[k, 0] = tip[k, 3] + [away, 0.0, 0.0]
+    out = tmp_path / "made_up.h5"
+    ds.assign(tip=(ds.tip.dims, tip)).to_netcdf(out, engine="h5netcdf")
+    lines = _bundling(out, "--to", "-1").splitlines()
+    assert "tip 1 to tip 4: left at 0.200 s, 2.00 um at most, back at 0.300 s" in lines
+    assert "tip 2 to tip 4: never left" in lines and "tip 3 to tip 4: never left" in lines
+    png = tmp_path / "fig14.png"
+    subprocess.run([sys.executable, str(FIGURES), "fig14", str(out), "-o", str(png)], check=True)
+    assert png.stat().st_size > 10_000
