@@ -128,6 +128,17 @@ def test_a_folded_hook_on_a_point_motor_names_the_motor_model(short_rod, motor, 
     assert ("eps = 0.35 um, over the whole 0.06 um hook" in said) == named
 
 
+def test_the_point_motors_advice_names_a_body_no_smaller_than_the_blob():
+    """Under a 0.8 um blob a 0.5 um body is refused (and blew up at every step tried):
+    the advice names one as wide as the blob."""
+    from flagsim.model.flagellum import Flagellum
+    from flagsim.model.scene import build_scene
+    from flagsim.simulation.guard import _point_motor_advice
+
+    scene = build_scene([Flagellum(filament_length=2.94)], ds=0.1, eps=0.8)
+    assert "motor.body_radius=0.8)" in _point_motor_advice(scene, 0)
+
+
 @pytest.mark.parametrize("factor, bounded", [(0.95, True), (1.3, False)])
 def test_the_enforced_limit_holds_for_a_full_length_flagellum(factor, bounded):
     """A 9 um flagellum at the quick resolution: just below the enforced limit its strains

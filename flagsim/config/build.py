@@ -234,8 +234,9 @@ def check(c: Config) -> None:
     if 0 < c.motor.body_radius < eps:
         errors.append(
             f"motor.body_radius ({c.motor.body_radius} um) is smaller than the blob (eps = "
-            f"{eps:.3g} um), and a body smaller than the blob of the nodes it carries blows up "
-            "at any step (docs/modelling.md, 'A cell body'): use motor.body_radius >= "
+            f"{eps:.3g} um): a body smaller than the blob of the nodes it carries is not "
+            "resolved (under a 0.8 um blob a 0.5 um body blew up at every step tried; "
+            "docs/modelling.md, 'A cell body'): use motor.body_radius >= "
             f"{eps:.3g} or a smaller blob (discretization.eps_over_ds)"
         )
     positive("solver.dt", c.solver.dt)
