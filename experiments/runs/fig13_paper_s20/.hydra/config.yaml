@@ -84,5 +84,5 @@ stop:
   bundled_for: null
   bundle_distance: 0.5
 t_end: 1.2
-resume: false
+resume: true
 branch_from: results/fig12_paper_s19_at_0.695

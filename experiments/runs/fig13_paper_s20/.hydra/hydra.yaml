@@ -128,10 +128,11 @@ hydra:
     - branch_from=results/fig12_paper_s19_at_0.695
     - output.flush_every=1
     - output.progress=false
+    - resume=true
   job:
     name: flagsim
     chdir: null
-    override_dirname: branch_from=results/fig12_paper_s19_at_0.695,experiment=fig13,output.flush_every=1,output.progress=false
+    override_dirname: branch_from=results/fig12_paper_s19_at_0.695,experiment=fig13,output.flush_every=1,output.progress=false,resume=true
     id: ???
     num: ???
     config_name: config
@@ -145,18 +146,18 @@ hydra:
   runtime:
     version: 1.3.8
     version_base: '1.3'
-    cwd: /work/runs6
+    cwd: /work/runs7
     config_sources:
     - path: hydra.conf
       schema: pkg
       provider: hydra
-    - path: /work/runs6/conf
+    - path: /work/runs7/conf
       schema: file
       provider: main
     - path: ''
       schema: structured
       provider: schema
-    output_dir: /work/runs6/results/fig13_paper_s20
+    output_dir: /work/runs7/results/fig13_paper_s20
     choices:
       experiment: fig13
       solver: implicit
