@@ -1,0 +1,5 @@
+- experiment=fig8
+- scene.n=3
+- output.flux.radii=[0.5,2,3,5]
+- output.progress=false
+- resume=true
