@@ -28,6 +28,7 @@ from flagsim.analysis.metrics import (
     summary,
     suspect_frames,
     tip_distances,
+    tips_to,
 )
 
 
@@ -65,9 +66,7 @@ def table(
         + ("---|" if to is not None else ""),
     ]
     if to is not None:
-        tip = ds.tip.values
-        f = to % tip.shape[1]
-        to_tip = np.linalg.norm(np.delete(tip, f, axis=1) - tip[:, f : f + 1], axis=-1)
+        _, to_tip = tips_to(ds, to)
     for k in keep:
         d, where = closest_points(ds.X.values[k], ds.s.values)
         mean, largest = (f"{tips[k].mean():.3f}", f"{tips[k].max():.3f}") if tips.size else "--"
@@ -98,13 +97,11 @@ def main(argv: list[str] | None = None) -> None:
 
 def departures(ds: xr.Dataset, to: int) -> str:
     """Each tip's excursions away from flagellum ``to``'s tip, one line per flagellum."""
-    tip, t = ds.tip.values, ds.time.values
-    f = to % tip.shape[1]
+    t = ds.time.values
+    f, to_tip = tips_to(ds, to)
+    others = [k for k in range(to_tip.shape[1] + 1) if k != f]
     lines = []
-    for k in range(tip.shape[1]):
-        if k == f:
-            continue
-        d = np.linalg.norm(tip[:, k] - tip[:, f], axis=-1)
+    for k, d in zip(others, to_tip.T, strict=True):
         trips = [
             f"left at {a:.3f} s, {far:.2f} um at most, "
             + (f"back at {b:.3f} s" if np.isfinite(b) else f"not back by {t[-1]:.3f} s")

@@ -22,7 +22,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from flagsim.analysis.metrics import excursions
+from flagsim.analysis.metrics import excursions, tips_to
 
 
 def _open(path):
@@ -160,10 +160,9 @@ def fig14(datasets, axes, names):
     passes 1 um (^) and where it is back within 0.5 um (v) (flagsim.analysis.metrics).
     One panel per result, titled with its name (its job directory's)."""
     for ax, ds, name in zip(np.atleast_1d(axes), datasets, names, strict=False):
-        t, tip = ds.time.values, ds.tip.values
-        centre = tip.shape[1] - 1  # the central flagellum is the last
-        for f in range(centre):
-            d = np.linalg.norm(tip[:, f] - tip[:, centre], axis=-1)
+        t = ds.time.values
+        centre, to_centre = tips_to(ds, -1)  # the central flagellum is the last
+        for f, d in enumerate(to_centre.T):
             (line,) = ax.plot(t, d, label=f"tip {f + 1} to tip {centre + 1}")
             for left, _, back in excursions(t, d):
                 ax.plot(left, np.interp(left, t, d), "^", color=line.get_color())

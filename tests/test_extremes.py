@@ -422,10 +422,10 @@ def test_a_coarse_hook_wound_up_against_its_motor_stops_the_run_saying_where():
     segment's two triads turning from 20 toward 180 deg apart by 0.05 s (forward Euler at
     1e-6 s the same, and it ran on through it; a lone flagellum does not), where the
     discrete strain changes branch.  The guard stops the run at 150 deg, saying which
-    flagellum and node, however far apart the frames (it checks every 0.1 ms: flagellum 1's
-    hook turns from 146 deg to past 180 within 2 ms, unseen by checks at the frames); the
-    implicit stepper, were it to meet the branch change first as a
-    strain jump no substep removes, says where and how far its triads have turned."""
+    flagellum and node, however far apart the frames (it checks every 0.1 ms: flagellum
+    1's hook turns from 146 deg to past 180 within 2 ms, unseen by checks at frames 2 ms
+    apart); the implicit stepper, were it to meet the branch change first as a strain
+    jump no substep removes, says where and how far its triads have turned."""
     from flagsim.config.build import build_scene_from, to_config
     from flagsim.dynamics.implicit import _where_strained
     from flagsim.dynamics.rhs import Model

@@ -58,7 +58,7 @@ def test_below_the_limit_runs_past_it_blows_up_and_stops_clearly(tmp_path):
     with pytest.warns(UserWarning, match="stability limit"), pytest.raises(BlowupError) as e:
         flagsim.simulate(cfg, output=out)
     message = str(e.value)  # by its strain or, soon after the start, its energy's shares
-    assert re.search(r"(blew up|went unstable) at t = .* reduce solver\.dt", message, re.I)
+    assert re.search(r"(blew up|went unstable) at t = .* reduce solver\.dt", message)
     with xr.open_dataset(out, engine="h5netcdf") as ds:  # the frames up to there are kept
         assert ds.sizes["time"] >= 1 and ds.attrs["complete"] == 0
         assert ds.attrs["stop_reason"] == "blew up"

@@ -35,6 +35,14 @@ def tip_distances(ds: xr.Dataset) -> np.ndarray:
     return pair_distances(ds.tip.values)
 
 
+def tips_to(ds: xr.Dataset, f: int) -> tuple[int, np.ndarray]:
+    """Flagellum ``f`` (negative: from the end) as an index, and every other flagellum's
+    tip distance to its tip, (time, flagella - 1) in index order (um): Fig. 14's curves."""
+    tip = ds.tip.values
+    f %= tip.shape[1]
+    return f, np.linalg.norm(np.delete(tip, f, axis=1) - tip[:, f : f + 1], axis=-1)
+
+
 def closest_approach(ds: xr.Dataset) -> np.ndarray:
     """(time,) smallest distance between points of different flagella (um); inf for one."""
     X = ds.X.values
