@@ -1,6 +1,7 @@
 """How a multi-flagella run bundles, over time: a Markdown table for docs/results.md.
 
     python experiments/bundling.py RESULT.h5 [--every 0.05] [--against OTHER.h5] [--to F]
+        [--rates T0:T1 ...]
 
 Per output time (every ``--every`` s): the mean and largest distance between free ends
 (a bundle is complete when every pair is within 0.5 um, flagsim.analysis.metrics), the
@@ -10,7 +11,9 @@ distance of any tip from the same tip in another run of the scene (um); with ``-
 each other flagellum's tip distance to flagellum F's (Fig. 14's curves: F = -1, the
 central one of Figs. 12-13), and below the table when each tip that had come within
 0.5 um of F's left past 1 um, how far it went and when it came back within 0.5 um
-(flagsim.analysis.metrics.excursions).
+(flagsim.analysis.metrics.excursions); with ``--rates``, how fast each tip closed on F's
+over each span of time (flagsim.analysis.metrics.approach_rate): the bundle's zipping
+against a reversing flagellum's return.
 """
 
 from __future__ import annotations
@@ -24,6 +27,7 @@ import xarray as xr
 from flagsim.analysis.metrics import (
     BUNDLE_UM,
     MEET_UM,
+    approach_rate,
     excursions,
     summary,
     suspect_frames,
@@ -85,7 +89,18 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--every", type=float, default=0.05, help="s between rows")
     p.add_argument("--against", help="another result of the same scene, to compare tips with")
     p.add_argument("--to", type=int, help="also every tip's distance to this flagellum's tip")
+    p.add_argument(
+        "--rates", nargs="+", default=[], metavar="T0:T1", help="spans (s) to read --to's rates"
+    )
     a = p.parse_args(argv)
+    if a.rates and a.to is None:
+        p.error("--rates reads the tips' distances to --to's: give --to")
+    try:
+        spans = [tuple(float(x) for x in r.split(":")) for r in a.rates]
+    except ValueError:
+        p.error(f"--rates takes spans T0:T1 in s, got {' '.join(a.rates)}")
+    if any(len(sp) != 2 or sp[1] <= sp[0] for sp in spans):
+        p.error(f"--rates takes spans T0:T1 with T1 > T0, got {' '.join(a.rates)}")
     other = xr.open_dataset(a.against, engine="h5netcdf").load() if a.against else None
     with xr.open_dataset(a.result, engine="h5netcdf") as ds:
         ds = ds.load()
@@ -93,6 +108,8 @@ def main(argv: list[str] | None = None) -> None:
     print("\n" + footer(ds))
     if a.to is not None:
         print(departures(ds, a.to))
+    if spans:
+        print("\n" + rates(ds, a.to, spans))
 
 
 def departures(ds: xr.Dataset, to: int) -> str:
@@ -109,6 +126,30 @@ def departures(ds: xr.Dataset, to: int) -> str:
         ]
         # numbered from 1, as in the figures' legends and the paper
         lines.append(f"tip {k + 1} to tip {f + 1}: " + ("; ".join(trips) or "never left"))
+    return "\n".join(lines)
+
+
+def rates(ds: xr.Dataset, to: int, spans: list[tuple[float, float]]) -> str:
+    """A Markdown table: each tip's distance to flagellum ``to``'s at the ends of each span
+    and how fast it closed over the span (um/s, a least-squares line)."""
+    t = ds.time.values
+    f, to_tip = tips_to(ds, to)
+    others = [k + 1 for k in range(to_tip.shape[1] + 1) if k != f]
+    lines = [
+        f"| span (s) | tips {', '.join(map(str, others))} to {f + 1} at its start (um) "
+        "| at its end (um) | closing at (um/s) |",
+        "|---|---|---|---|",
+    ]
+    for start, end in spans:
+        if end > t[-1] + 1e-9 or start < t[0] - 1e-9:
+            raise SystemExit(f"span {start}:{end} s is outside the result ({t[0]}-{t[-1]} s)")
+        ends = [to_tip[int(np.abs(t - x).argmin())] for x in (start, end)]
+        rate = approach_rate(t, to_tip, start, end)
+        lines.append(
+            f"| {start:g}-{end:g} | "
+            + " | ".join(" ".join(f"{x:.2f}" for x in row) for row in (*ends, rate))
+            + " |"
+        )
     return "\n".join(lines)
 
 

@@ -241,6 +241,23 @@ def test_excursions_count_a_tip_leaving_past_the_far_threshold_and_back_within_t
     assert excursions(t, np.full(12, 0.7)) == []  # never within: never left
 
 
+def test_approach_rate_reads_a_swinging_tips_drift_not_its_phase():
+    """A tip closing at 4 um/s while it swings +-0.5 um with its flagellum's turn (the
+    return of Fig. 14 through curly 1): the line through the span reads 4 um/s where the
+    span's two ends differ by a swing; a tip that holds reads 0; one output time refused."""
+    from flagsim.analysis.metrics import approach_rate
+
+    t = np.linspace(0.0, 1.0, 201)
+    swing = 0.5 * np.sin(2 * np.pi * 12.5 * t + 1.0)
+    d = np.stack([3.0 - 4.0 * t + swing, np.full_like(t, 0.3)], axis=1)
+    rate = approach_rate(t, d, 0.2, 0.64)
+    assert rate[0] == pytest.approx(4.0, abs=0.25) and rate[1] == pytest.approx(0.0, abs=1e-9)
+    ends = (d[t.searchsorted(0.2), 0] - d[t.searchsorted(0.64), 0]) / 0.44
+    assert abs(ends - 4.0) > 1.0  # what the ends alone would say
+    with pytest.raises(ValueError, match="fewer than two"):
+        approach_rate(t, d, 0.201, 0.204)
+
+
 def test_bundling_and_fig14_read_a_tips_departure_and_return(tmp_path):
     """Fig. 12's layout with tip 1 made up to join the central tip (0.3 um), leave (2 um)
     and come back (0.2 um): `bundling.py --to -1` says when it left and came back, the

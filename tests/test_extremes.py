@@ -316,7 +316,7 @@ def test_a_substep_that_brings_many_shallow_new_contacts_is_rejected():
     bundle's pairs together hold ~0.01), and that frame's contact force and flux jumped
     (-158 um^3/s between 30s).  With the overlap check off it happens again; with it the
     substep is rejected and the contact's summed depth stays that of a bundle."""
-    from flagsim.dynamics.implicit import LinearlyImplicit
+    from flagsim.dynamics.implicit import REJECTIONS, REMEDY_CAUSES, LinearlyImplicit
     from flagsim.dynamics.rhs import State
     from flagsim.kernels.contact import close_pairs
 
@@ -340,8 +340,51 @@ def test_a_substep_that_brings_many_shallow_new_contacts_is_rejected():
                 break  # what follows an overshoot is not this test's
         if overlap < 1:
             assert stepper.rejected > rejected
+            # each rejection counted once under its cause (progress log, run status)
+            rejections = dict(zip(REMEDY_CAUSES, stepper.remedies, strict=True))
+            assert rejections["overlap"] > 0
+            assert sum(rejections[c] for c in REJECTIONS) == stepper.rejected - rejected
     assert summed[1.0] > 0.2  # the overshoot, as in the run
     assert summed[LinearlyImplicit().max_overlap] < 0.1
+
+
+def test_a_rejected_substeps_shortening_is_brief_and_a_modes_is_held():
+    """After the shallow overshoot above is rejected (twice, down to dt/4) the substep
+    comes back to dt within ``retry_hold`` substeps at each level (24 steps), the contact's
+    summed depth staying a bundle's; held as long as a mode's (``hold``) it is still dt/4.
+    A mode's shortening is kept under a rejection's and held on after it."""
+    from flagsim.dynamics.implicit import REMEDY_CAUSES, LinearlyImplicit
+    from flagsim.dynamics.rhs import State
+    from flagsim.kernels.contact import close_pairs
+
+    data, cfg, model, memory = _stored_run_state("fig12_quick_shallow_overshoot")
+    sc, dt = model.scene, cfg.solver.dt
+    ends = {}
+    for retry_hold in (LinearlyImplicit().retry_hold, LinearlyImplicit().hold):
+        stepper = LinearlyImplicit(block=cfg.solver.block, merge=cfg.solver.merge)
+        stepper.retry_hold = retry_hold
+        stepper.recall(memory)
+        state, t, depth = State(data["X"], data["D"], np.zeros((0, 3))), float(data["t"]), 0.0
+        for _ in range(24):
+            state = stepper(model, state, t, dt)
+            t += dt
+            pairs = close_pairs(state.X, sc.owner, sc.contact.distance)
+            d = np.linalg.norm(state.X[pairs[:, 0]] - state.X[pairs[:, 1]], axis=1)
+            depth = max(depth, (1 - d / sc.contact.distance).sum())
+        ends[retry_hold] = stepper.h, depth, stepper.remedies[REMEDY_CAUSES.index("overlap")]
+    (brief, brief_depth, rejected), (held, _, _) = ends.values()
+    assert rejected >= 2 and brief == dt and held == dt / 4
+    assert brief_depth < 0.1
+    # a mode's substep (dt/2) stays under a rejection's shortening and is held after it
+    stepper = LinearlyImplicit(merge=4, first_merge=4, hold=100, retry_hold=5)
+    stepper.h = dt
+    stepper._remedy(dt, 0.0, dt, mode=True)
+    stepper._remedy(dt / 2, 0.0, dt, mode=False)
+    held = []
+    for _ in range(5 + 100):
+        stepper._lengthen(dt)
+        held.append(stepper.h / dt)
+    assert held[:4] == [0.25] * 4 and held[4:104] == [0.5] * 100 and held[104] == 1.0
 
 
 def test_a_bundle_substep_that_pushes_new_points_deep_into_contact_is_rejected():

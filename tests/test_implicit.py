@@ -674,7 +674,8 @@ def test_a_hook_the_point_motor_shears_is_followed_as_eulers_step_follows_it():
     flagellum.filament.length=10.5 solver=euler t_end=0.006 output.triads=true`,
     docs/modelling.md).  At 5e-6 s the implicit step left that track at 3 ms (0.22, then
     erratic) with no zigzag for the watch to see; checking every substep's strain jump it
-    stays on it."""
+    stays on it (0.0028 off at 5 ms with a rejection's shortening held ``retry_hold`` = 30
+    substeps, 1e-4 held 1000)."""
     cfg = {
         "discretization": {"eps_over_ds": 5.5},
         "flagellum": {"filament": {"length": 10.5}},

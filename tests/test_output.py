@@ -12,7 +12,9 @@ import xarray as xr
 
 import flagsim
 from flagsim.config.build import ConfigError
+from flagsim.dynamics.implicit import REMEDY_CAUSES
 from flagsim.simulation.diagnostics import FrameSpec
+from flagsim.simulation.progress import remedy_counts
 
 RUN = [
     "discretization.ds=0.1",
@@ -236,6 +238,8 @@ def test_the_stepper_counts_of_a_resumed_run_go_on_from_its_checkpoint(tmp_path)
     assert (steps >= 10).all()  # every step of 2e-5 s one substep at least, 10 a frame
     assert whole.substeps.values[-1] == whole.attrs["substeps_accepted"]
     assert whole.factorizations.values[-1] == whole.attrs["factorizations"] >= 2
+    # the step control never stepped in (the substep held, none rejected), and says so
+    assert [whole.attrs[f"remedies_{c}"] for c in REMEDY_CAUSES] == [0] * len(REMEDY_CAUSES)
     np.testing.assert_array_equal(resumed.substeps.values, whole.substeps.values)
     np.testing.assert_array_equal(resumed.substeps_rejected.values, 0)
     assert (whole.substep.values[1:] == 2e-5).all() and (whole.cluster_blocks.values == 4).all()
@@ -254,6 +258,10 @@ def test_a_run_without_a_progress_bar_logs_its_pace_at_each_batch(tmp_path, capl
     assert len(lines) == 3  # batches end at 0.4 and 0.8 ms, and the run at 1 ms
     assert lines[1].startswith("t = 0.0008 s of 0.001 s") and "20 substeps" in lines[1]
     assert lines[2].startswith("t = 0.001 s of 0.001 s") and "10 substeps" in lines[2]
+    assert "step control" not in "".join(lines)  # it never stepped in
+    counts = np.zeros(len(REMEDY_CAUSES), dtype=int)
+    counts[[REMEDY_CAUSES.index("strain_jump"), REMEDY_CAUSES.index("wobble")]] = 3, 1
+    assert remedy_counts(counts) == "; step control: strain_jump 3, wobble 1"
 
 
 def test_the_flux_through_disks_of_several_radii_may_be_added_on_resume(tmp_path):

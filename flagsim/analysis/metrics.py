@@ -139,6 +139,20 @@ def excursions(
     return out
 
 
+def approach_rate(t: np.ndarray, d: np.ndarray, start: float, end: float) -> np.ndarray:
+    """How fast distances ``d`` (time, ...) in um close over times ``t`` (s) from ``start`` to
+    ``end``: minus the slope of a least-squares line through them (um/s; positive:
+    approaching).  A line, not the ends' difference, because a tip swinging with its
+    flagellum's turn (Fig. 14's curves through curly 1: +-0.5 um) makes any two times'
+    difference a matter of phase."""
+    inside = (t >= start - 1e-9) & (t <= end + 1e-9)
+    if inside.sum() < 2:
+        raise ValueError(f"fewer than two output times within {start} to {end} s")
+    tt = t[inside] - t[inside].mean()
+    dd = d[inside] - d[inside].mean(axis=0)
+    return -np.tensordot(tt, dd, axes=(0, 0)) / (tt @ tt)
+
+
 def summary(ds: xr.Dataset, meet: float = MEET_UM, bundle: float = BUNDLE_UM) -> dict:
     """Metrics of one run: steady flux and energies, axis tilt, bundle onset and completion,
     tips.  A result without frames (a job killed before its first) says so, and nothing

@@ -34,6 +34,7 @@ import numpy as np
 from flagsim.dynamics.rhs import State
 from flagsim.kernels.rod import loads, rotate_frames
 from flagsim.kernels.stokes import rs_u_soa, rs_uw_soa
+from flagsim.simulation.progress import remedy_counts
 
 
 def numpy_uw(t, s, g, m, eps, mu):
@@ -546,21 +547,23 @@ def bench_step_convergence(
     overrides: list[str] = (),
     euler: bool = False,
     stepper_settings: dict | None = None,
+    variants: list[dict] = ({},),
 ) -> list[dict]:
     """The run's stepper (its solver config with ``overrides``, step control on) from a
     run's state (:func:`_run_state`) for ``span`` s at each step of ``dts``, and with
     ``euler`` the paper's scheme too (forward Euler at 1e-7 s, float64 sums): every
-    flagellum's tip against the finest run's at each output time (``every`` s), and what
-    each cost.  ``stepper_settings``: the implicit stepper's own limits that no config key
-    sets (:class:`~flagsim.dynamics.implicit.LinearlyImplicit`'s ``wobble``,
-    ``first_merge``, ``max_contact_nodes`` ...), to measure what each buys."""
+    flagellum's tip against the finest run's (the last row's) at each output time
+    (``every`` s), and what each cost.  ``stepper_settings``: the implicit stepper's own
+    limits that no config key sets (:class:`~flagsim.dynamics.implicit.LinearlyImplicit`'s
+    ``wobble``, ``first_merge``, ``hold`` ...), to measure what each buys; each of
+    ``variants`` (more such settings on top) is run at each step, in the order given."""
     from flagsim.dynamics.integrators import make_stepper
     from flagsim.dynamics.rhs import State
 
-    cases = [(None, dt, None) for dt in sorted(dts, reverse=True)]
-    cases += [("euler", 1e-7, "float64")] if euler else []
+    cases = [(None, dt, None, v) for dt in sorted(dts, reverse=True) for v in variants]
+    cases += [("euler", 1e-7, "float64", {})] if euler else []
     tips, rows = [], []
-    for integrator, dt, precision in cases:
+    for integrator, dt, precision, variant in cases:
         config, model, X, D, t0 = _run_state(run, state_path, precision, overrides)
         solver = config.solver
         integrator = integrator or solver.integrator
@@ -574,7 +577,7 @@ def bench_step_convergence(
             solver.merge,
         )
         if integrator == "implicit":
-            _set_limits(stepper, stepper_settings or {})
+            _set_limits(stepper, {**(stepper_settings or {}), **variant})
         state, per = State(X.copy(), D.copy(), np.zeros((0, 3))), round(every / dt)
         ends = model.scene.offsets[1:] - 1
         tips.append([])
@@ -588,9 +591,17 @@ def bench_step_convergence(
                 "t0_s": t0,
                 "integrator": integrator,
                 "dt_s": dt,
+                **(
+                    {"variant": " ".join(f"{k}={v}" for k, v in variant.items())}
+                    if any(variants)
+                    else {}
+                ),
                 "substeps": getattr(stepper, "accepted", round(span / dt)),
                 "rejected": getattr(stepper, "rejected", 0),
                 "factorizations": getattr(stepper, "factorizations", 0),
+                "step_control": remedy_counts(stepper.remedies).removeprefix("; step control: ")
+                if hasattr(stepper, "remedies")
+                else "",
                 "wall_s": round(time.perf_counter() - start, 1),
             }
         )
@@ -993,6 +1004,13 @@ def main(argv: list[str] | None = None) -> None:
         metavar="KEY=VALUE",
         help="the implicit stepper's own limits, e.g. wobble=1e-3 first_merge=16",
     )
+    sc.add_argument(
+        "--variants",
+        nargs="*",
+        default=[],
+        metavar="KEY=VALUE[,KEY=VALUE]",
+        help="run each step with each of these limits on top of --stepper, e.g. hold=100 hold=1000",
+    )
     sc.add_argument("overrides", nargs="*", help="config changes, e.g. solver.refresh=100")
     rf = sub.add_parser(
         "refresh", help="a run's flux between the implicit stepper's refreshes, against Euler"
@@ -1056,10 +1074,11 @@ def main(argv: list[str] | None = None) -> None:
         if args.every > args.span:
             p.error(f"--every {args.every} s is longer than --span {args.span} s: no tip to match")
         settings = dict(kv.split("=", 1) for kv in args.stepper)
+        variants = [dict(kv.split("=", 1) for kv in v.split(",")) for v in args.variants] or [{}]
         try:
             rows = bench_step_convergence(
                 args.run, args.state, args.span, args.dts, args.every, args.overrides,
-                args.euler, settings,
+                args.euler, settings, variants,
             )  # fmt: skip
         except ValueError as e:
             p.error(str(e))

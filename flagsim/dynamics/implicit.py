@@ -46,9 +46,21 @@ same, and so does a mode past +1, which grows without a zigzag: the largest stra
 geometrically (:meth:`LinearlyImplicit._creeping`).  Which substeps are stable is found
 this way, not predicted: it depends on how the flagella touch, and not even monotonically
 on h (Fig. 8's ring zigzags at 2.5e-6 s as its flagella first touch, 0.151 s, and not at
-5e-6 s; in the tight bundle at 0.25 s, the other way round).  A shortened substep is held
-for ``hold`` substeps, then doubles, up to dt (grown clusters stay grown); below dt /
-2^``max_halvings`` the run stops (:class:`BlowupError`).
+5e-6 s; in the tight bundle at 0.25 s, the other way round).  A substep shortened for a
+mode is held for ``hold`` substeps, then doubles, up to dt (grown clusters stay grown): the
+mode is still there.  One shortened for a rejected substep, mostly a transient (a stretch
+of two flagella coming into contact, retried on clusters of their present contacts), is
+held only ``retry_hold`` substeps.  Fig. 12's bundle at 1.06 s, 3 ms: held 1000 substeps
+after each of its 6 rejections it took 3168 substeps, 20 factorizations and 102 s; held
+30, 861 substeps for 12 rejections, 34 factorizations and 74 s, the tips within 0.007 um
+(docs/performance.md, session 23, with the alternatives that did worse: in a bundle
+rejections come in runs, each a transient).  A cause that persists costs a rejected
+substep and two factorizations per ``retry_hold`` + 1 substeps at most, and some
+accuracy: fig4a's corner, a hook the point motor shears (a strain jump every few tens of
+substeps), follows Euler's shear to 0.003 (4 %) at 5 ms, to 1e-4 held 1000
+(tests/test_implicit.py).  The substep a mode set is kept under a rejection's
+shortening, and held on after it.  Below dt / 2^``max_halvings`` the run stops
+(:class:`BlowupError`).
 Steps that saturate instead of diverging are the blow-up guard's to catch
 (flagsim.simulation.guard).
 """
@@ -126,6 +138,13 @@ def _root(parent: np.ndarray, i: int) -> int:
         i = parent[i]
     return int(i)
 
+
+# why the step control grew the clusters or halved the substep (LinearlyImplicit.remedies):
+# a substep that failed (singular, not finite, moved past max_move/max_turn), jumped the
+# strain, overlapped two flagella, or an accepted one on which the watch saw a growing
+# zigzag or the strain creeping
+REMEDY_CAUSES = ("failed", "strain_jump", "overlap", "wobble", "creep")
+REJECTIONS = REMEDY_CAUSES[:3]  # the causes that reject the substep
 
 LAPACK_ROWS = 768  # unknowns (128 nodes) from which a cluster's one column goes to LAPACK
 
@@ -336,13 +355,17 @@ class LinearlyImplicit:
     clusters held at 4 blocks shortened the substep to 6e-7 s (1489 substeps in 2 ms of
     5e-6 s), held at 8 to 8e-8 s on one trajectory (1020), grown from 4 to 16 they took 454
     (docs/stability.md, "Clusters in a bundle"); grown, they stay (:meth:`_remedy`).
+    A substep shortened for a mode is held ``hold`` substeps, one shortened for a rejected
+    substep ``retry_hold`` (module docstring).
     Contacts since a refresh are taken by :class:`ContactBasis`, up to ``max_contact_nodes``
     nodes more than with its first contacts (then a refresh), a pair's term fading out
     between D_m and ``contact_hold`` x D_m
     (:meth:`_contact_terms`).
     ``h`` (s) is the substep in force (inf: the loop's dt) and ``cluster_blocks`` the blocks
     a cluster may hold now.  Counters of the run (kept in checkpoints with ``h``: a resumed
-    run counts on): ``accepted`` and ``rejected`` substeps and ``factorizations``.
+    run counts on): ``accepted`` and ``rejected`` substeps, ``factorizations``, and
+    ``remedies``, the times the step control stepped in, by cause (``REMEDY_CAUSES``): where
+    a run's substeps go.
     """
 
     def __init__(
@@ -365,6 +388,7 @@ class LinearlyImplicit:
         creep: float = 0.02,
         creep_floor: float = 0.02,
         hold: int = 1000,
+        retry_hold: int = 30,
     ):
         self.block = block
         self.refresh = refresh
@@ -385,8 +409,10 @@ class LinearlyImplicit:
         self.creep = creep
         self.creep_floor = creep_floor
         self.hold = hold
+        self.retry_hold = retry_hold
         self.h = math.inf
         self._held_for = 0  # accepted substeps at a shortened h
+        self._mode_h = math.inf  # the substep a mode shortened h to (inf: none)
         self._rate = None  # the last substep's point velocities (N, 3), um/s
         self._change = None  # their change from the substep before, um/s
         self._wobble = 0.0  # its velocity jump, in eps (see _watch)
@@ -397,6 +423,7 @@ class LinearlyImplicit:
         self.accepted = 0
         self.rejected = 0
         self.factorizations = 0
+        self.remedies = np.zeros(len(REMEDY_CAUSES), dtype=np.int64)
         self._lu = None
         self._scene = None
         self._buffers = {}  # arrays reused by each factorization (_scratch)
@@ -667,6 +694,7 @@ class LinearlyImplicit:
         m = {
             "h": np.float64(self.h),
             "held_for": np.int64(self._held_for),
+            "mode_h": np.float64(self._mode_h),
             "merge": np.int64(self.cluster_blocks),
             "wobble": np.float64(self._wobble),
             "growing": np.int64(self._growing),
@@ -675,6 +703,7 @@ class LinearlyImplicit:
             "accepted": np.int64(self.accepted),
             "rejected": np.int64(self.rejected),
             "factorizations": np.int64(self.factorizations),
+            "remedies": self.remedies.copy(),
         }
         for key in ("rate", "change"):
             if getattr(self, f"_{key}") is not None:
@@ -685,6 +714,8 @@ class LinearlyImplicit:
         """Take up :meth:`memory` from a checkpoint."""
         self.h = float(memory.get("h", math.inf))
         self._held_for = int(memory.get("held_for", 0))
+        # a checkpoint from before rejections' holds were short held every shortening long
+        self._mode_h = float(memory.get("mode_h", self.h))
         # within this run's cap, which a resumed run may have lowered
         self.cluster_blocks = min(int(memory.get("merge", self.first_merge)), self.merge)
         self._wobble = float(memory.get("wobble", 0.0))
@@ -693,6 +724,10 @@ class LinearlyImplicit:
         self._creeping_for = int(memory.get("creeping", 0))
         for key in ("accepted", "rejected", "factorizations"):
             setattr(self, key, int(memory.get(key, 0)))
+        counts = memory.get("remedies")
+        self.remedies = np.zeros(len(REMEDY_CAUSES), dtype=np.int64)
+        if counts is not None:  # a checkpoint written before they were counted has none
+            self.remedies[:] = counts
         self._rate = memory.get("rate")
         self._change = memory.get("change")
 
@@ -722,20 +757,26 @@ class LinearlyImplicit:
         self._rate = rate
         return self._growing >= self.wobble_steps
 
-    def _remedy(self, h: float, t: float, dt: float) -> None:
+    def _remedy(self, h: float, t: float, dt: float, mode: bool) -> None:
         """The step map is past -1 here, or a substep failed: first let clusters hold twice
         as many blocks (up to ``merge``; refactored at once), and only at that cap halve
         the substep.  Bigger clusters cost more a factorization (Fig. 8's bundle: 8 blocks
         1.4-1.7x the wall of 4 a step), so they are taken where needed, not always; once
         grown they stay (a bundle lasts: shrunk back after 1000 substeps, Fig. 12's bundle
         at 0.45 s regrew them through rejected substeps and a substep down to 6e-7 s, 4063
-        substeps in 5 ms against 1000 held at 16 blocks, docs/stability.md)."""
+        substeps in 5 ms against 1000 held at 16 blocks, docs/stability.md).  ``mode``: for a
+        mode (held ``hold`` substeps), else for a rejected substep (``retry_hold``)."""
         if self.cluster_blocks < self.merge:
             self.cluster_blocks = min(2 * self.cluster_blocks, self.merge)
             self._growing = self._creeping_for = 0
             self._lu = None
         else:
             self._shorten(h, t, dt)
+            if mode:
+                self._mode_h = self.h
+
+    def _count(self, cause: str) -> None:
+        self.remedies[REMEDY_CAUSES.index(cause)] += 1
 
     def _shorten(self, h: float, t: float, dt: float) -> None:
         self.h, self._held_for, self._growing, self._creeping_for = h / 2, 0, 0, 0
@@ -766,24 +807,39 @@ class LinearlyImplicit:
             scheduled = False
             new = None if dq is None else _moved(model, state, dq, h, U, t + h)
             jumped, before, after = (False, 0.0, 0.0) if new is None else self._strained(model, new)
-            if new is not None and (jumped or self._overlapping(model, state, new)):
-                new = None
-            if new is None:
+            cause = (
+                "failed" if new is None
+                else "strain_jump" if jumped
+                else "overlap" if self._overlapping(model, state, new)
+                else ""
+            )  # fmt: skip
+            if cause:
                 self.rejected += 1
+                self._count(cause)
                 self._lu = None
-                self._remedy(h, t, dt)
+                self._remedy(h, t, dt, mode=False)
                 continue
-            if self._watch(dq, h, model.scene.eps) | self._creeping(before, after):
-                self._remedy(h, t, dt)  # the mode is still small: keep this substep
+            wobbling = self._watch(dq, h, model.scene.eps)
+            creeping = self._creeping(before, after)
+            if wobbling or creeping:
+                self._count("wobble" if wobbling else "creep")
+                self._remedy(h, t, dt, mode=True)  # the mode is still small: keep this substep
             state = new
             t += h
             self._strain_change = after - before
             self.accepted += 1
-            if self.h < dt:
-                self._held_for += 1
-                if self._held_for >= self.hold:
-                    self.h, self._held_for = 2 * self.h, 0
+            self._lengthen(dt)
         return state
+
+    def _lengthen(self, dt: float) -> None:
+        """After an accepted substep: a shortened substep doubles once held long enough,
+        ``retry_hold`` substeps below the substep a mode set, ``hold`` at it."""
+        if self.h < dt:
+            self._held_for += 1
+            retrying = self.h < self._mode_h
+            if self._held_for >= (self.retry_hold if retrying else self.hold):
+                self.h, self._held_for = 2 * self.h, 0
+                self._mode_h = self._mode_h if retrying else self.h
 
 
 def _where_strained(sc: Scene, state: State, sigma: np.ndarray) -> str:

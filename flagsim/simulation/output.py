@@ -16,6 +16,7 @@ import h5py
 import numpy as np
 import xarray as xr
 
+from flagsim.dynamics.implicit import REMEDY_CAUSES
 from flagsim.simulation.diagnostics import FrameSpec
 
 TIME_ATTRS = {"units": "s", "long_name": "simulated time"}
@@ -208,6 +209,8 @@ def run_status(sim) -> dict:
             status[f"substeps_{key}"] = getattr(sim.stepper, key)
     if hasattr(sim.stepper, "factorizations"):  # the implicit stepper's refreshes
         status["factorizations"] = sim.stepper.factorizations
+        for cause, n in zip(REMEDY_CAUSES, sim.stepper.remedies, strict=True):
+            status[f"remedies_{cause}"] = int(n)
     if sim.stop_reason:
         status["stop_reason"] = sim.stop_reason
     return status
