@@ -352,7 +352,8 @@ def test_a_rejected_substeps_shortening_is_brief_and_a_modes_is_held():
     """After the shallow overshoot above is rejected (twice, down to dt/4) the substep
     comes back to dt within ``retry_hold`` substeps at each level (24 steps), the contact's
     summed depth staying a bundle's; held as long as a mode's (``hold``) it is still dt/4.
-    A mode's shortening is kept under a rejection's and held on after it."""
+    A mode's shortening is kept under a rejection's, its hold counted through it: restarted
+    by each rejection, it never ended in a bundle (Fig. 12 resumed at 1.06 s)."""
     from flagsim.dynamics.implicit import REMEDY_CAUSES, LinearlyImplicit
     from flagsim.dynamics.rhs import State
     from flagsim.kernels.contact import close_pairs
@@ -375,16 +376,31 @@ def test_a_rejected_substeps_shortening_is_brief_and_a_modes_is_held():
     (brief, brief_depth, rejected), (held, _, _) = ends.values()
     assert rejected >= 2 and brief == dt and held == dt / 4
     assert brief_depth < 0.1
-    # a mode's substep (dt/2) stays under a rejection's shortening and is held after it
+    # a mode's substep (dt/2) stays under a rejection's shortening (dt/4, 5 substeps), and
+    # its 100 substeps' hold counts them
     stepper = LinearlyImplicit(merge=4, first_merge=4, hold=100, retry_hold=5)
     stepper.h = dt
     stepper._remedy(dt, 0.0, dt, mode=True)
     stepper._remedy(dt / 2, 0.0, dt, mode=False)
     held = []
-    for _ in range(5 + 100):
+    for _ in range(101):
         stepper._lengthen(dt)
         held.append(stepper.h / dt)
-    assert held[:4] == [0.25] * 4 and held[4:104] == [0.5] * 100 and held[104] == 1.0
+    assert held[:4] == [0.25] * 4 and held[4:99] == [0.5] * 95 and held[99:] == [1.0, 1.0]
+    # rejections every 50 substeps during the mode's hold do not keep it from ending
+    stepper._remedy(dt, 0.0, dt, mode=True)
+    for k in range(1, 101):
+        if k % 50 == 30:
+            stepper._remedy(dt / 2, 0.0, dt, mode=False)
+        stepper._lengthen(dt)
+    assert stepper.h == dt
+    # a checkpoint from before the two were told apart: its shortening is taken as a
+    # rejection's (in a bundle nearly all are)
+    stepper = LinearlyImplicit(hold=100, retry_hold=5)
+    stepper.recall({"h": np.float64(dt / 2), "held_for": np.int64(0)})
+    for _ in range(5):
+        stepper._lengthen(dt)
+    assert stepper.h == dt
 
 
 def test_a_bundle_substep_that_pushes_new_points_deep_into_contact_is_rejected():

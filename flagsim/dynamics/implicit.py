@@ -59,7 +59,7 @@ substep and two factorizations per ``retry_hold`` + 1 substeps at most, and some
 accuracy: fig4a's corner, a hook the point motor shears (a strain jump every few tens of
 substeps), follows Euler's shear to 0.003 (4 %) at 5 ms, to 1e-4 held 1000
 (tests/test_implicit.py).  The substep a mode set is kept under a rejection's
-shortening, and held on after it.  Below dt / 2^``max_halvings`` the run stops
+shortening, its hold counted through it.  Below dt / 2^``max_halvings`` the run stops
 (:class:`BlowupError`).
 Steps that saturate instead of diverging are the blow-up guard's to catch
 (flagsim.simulation.guard).
@@ -413,6 +413,7 @@ class LinearlyImplicit:
         self.h = math.inf
         self._held_for = 0  # accepted substeps at a shortened h
         self._mode_h = math.inf  # the substep a mode shortened h to (inf: none)
+        self._mode_held_for = 0  # accepted substeps since (at any h)
         self._rate = None  # the last substep's point velocities (N, 3), um/s
         self._change = None  # their change from the substep before, um/s
         self._wobble = 0.0  # its velocity jump, in eps (see _watch)
@@ -695,6 +696,7 @@ class LinearlyImplicit:
             "h": np.float64(self.h),
             "held_for": np.int64(self._held_for),
             "mode_h": np.float64(self._mode_h),
+            "mode_held_for": np.int64(self._mode_held_for),
             "merge": np.int64(self.cluster_blocks),
             "wobble": np.float64(self._wobble),
             "growing": np.int64(self._growing),
@@ -714,8 +716,10 @@ class LinearlyImplicit:
         """Take up :meth:`memory` from a checkpoint."""
         self.h = float(memory.get("h", math.inf))
         self._held_for = int(memory.get("held_for", 0))
-        # a checkpoint from before rejections' holds were short held every shortening long
-        self._mode_h = float(memory.get("mode_h", self.h))
+        # a checkpoint from before rejections' holds were short did not tell them from a
+        # mode's: in a bundle nearly all are rejections, and a mode left is seen again
+        self._mode_h = float(memory.get("mode_h", math.inf))
+        self._mode_held_for = int(memory.get("mode_held_for", 0))
         # within this run's cap, which a resumed run may have lowered
         self.cluster_blocks = min(int(memory.get("merge", self.first_merge)), self.merge)
         self._wobble = float(memory.get("wobble", 0.0))
@@ -773,7 +777,7 @@ class LinearlyImplicit:
         else:
             self._shorten(h, t, dt)
             if mode:
-                self._mode_h = self.h
+                self._mode_h, self._mode_held_for = self.h, 0
 
     def _count(self, cause: str) -> None:
         self.remedies[REMEDY_CAUSES.index(cause)] += 1
@@ -833,13 +837,20 @@ class LinearlyImplicit:
 
     def _lengthen(self, dt: float) -> None:
         """After an accepted substep: a shortened substep doubles once held long enough,
-        ``retry_hold`` substeps below the substep a mode set, ``hold`` at it."""
-        if self.h < dt:
-            self._held_for += 1
-            retrying = self.h < self._mode_h
-            if self._held_for >= (self.retry_hold if retrying else self.hold):
+        ``retry_hold`` substeps below the substep a mode set, ``hold`` at it, counted from
+        the mode's shortening through any rejection's since (restarted by each, the hold of
+        a mode in a bundle, where rejections come every few hundred substeps, never ended:
+        Fig. 12 resumed at 1.06 s sat at 2.5e-6 s, 2200 substeps per 5 ms)."""
+        if self.h >= dt:
+            return
+        self._held_for += 1
+        self._mode_held_for += 1
+        if self.h < self._mode_h:
+            if self._held_for >= self.retry_hold:
                 self.h, self._held_for = 2 * self.h, 0
-                self._mode_h = self._mode_h if retrying else self.h
+        elif self._mode_held_for >= self.hold:
+            self.h = self._mode_h = 2 * self.h
+            self._held_for = self._mode_held_for = 0
 
 
 def _where_strained(sc: Scene, state: State, sigma: np.ndarray) -> str:
