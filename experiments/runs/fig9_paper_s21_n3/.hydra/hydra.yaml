@@ -1,6 +1,6 @@
 hydra:
   run:
-    dir: results/fig9_paper_s21/n3
+    dir: results/fig9_paper_s21_n3
   sweep:
     dir: multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}
     subdir: ${hydra.job.num}
@@ -122,7 +122,7 @@ hydra:
   output_subdir: .hydra
   overrides:
     hydra:
-    - hydra.run.dir=results/fig9_paper_s21/n3
+    - hydra.run.dir=results/fig9_paper_s21_n3
     - hydra.mode=RUN
     task:
     - experiment=fig8
@@ -158,7 +158,7 @@ hydra:
     - path: ''
       schema: structured
       provider: schema
-    output_dir: /work/runs7/results/fig9_paper_s21/n3
+    output_dir: /work/runs7/results/fig9_paper_s21_n3
     choices:
       experiment: fig8
       solver: implicit
