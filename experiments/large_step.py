@@ -7,10 +7,11 @@ Cases (issue 9's accuracy bars): four flagella on the Fig. 8 ring for 40 ms, and
 flagellum through Fig. 5's motor reversal (0-0.1 s).  Each run is a `flagsim` job in
 OUT/CASE/NAME (default results/large_step), started with resume=true, so a finished run is
 reused and a killed one continues.  The reference is `solver=euler` (forward Euler at
-1e-7 s); the table gives, for every other run, the largest distance of any flagellum's tip
-from the reference's over the output times (every 1 ms), the mean flux over the run's last
-half against the reference's, and the wall time of the job (as it ran, whatever else the
-machine was doing: time speed with `flagsim-bench speedup`).
+1e-7 s) unless --reference names another run; the table gives, for every other run, the
+largest distance of any flagellum's tip from the reference's over the output times (every
+1 ms), the mean flux over the run's last half against the reference's, and the wall time of
+the job (as it ran, whatever else the machine was doing: time speed with
+`flagsim-bench speedup`).
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ CASES = {
     "fig8": ["experiment=fig8", "motor.body_radius=0", "t_end=0.04", "tracers.count=0"],
     "fig5": ["experiment=fig5", "t_end=0.1", "tracers.count=0"],
 }
-RUNS = {  # name: overrides; the first is the reference
+RUNS = {  # name: overrides; the first is the default reference
     "euler_1e-7": ["solver=euler"],
     "implicit_5e-6": [],
     "implicit_1e-5": ["solver.dt=1e-5"],
@@ -42,6 +43,12 @@ RUNS = {  # name: overrides; the first is the reference
     # quick's filament with the paper's hook of two segments (docs/accuracy.md)
     "hook_1e-5": ["resolution=quick", "discretization.hook_ds=0.03"],
     "hook_5e-6": ["resolution=quick", "discretization.hook_ds=0.03", "solver.dt=5e-6"],
+    # a filament between the paper's and quick's, the paper's blob and hook
+    "filament_0.045": [
+        "discretization.ds=0.045",
+        "discretization.eps=0.105",
+        "discretization.hook_ds=0.03",
+    ],
 }
 
 
@@ -79,14 +86,22 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--out", type=Path, default=Path("results/large_step"))
     p.add_argument("--cases", nargs="+", choices=list(CASES), default=list(CASES))
     p.add_argument("--runs", nargs="+", choices=list(RUNS)[1:], default=list(RUNS)[1:])
+    p.add_argument(
+        "--reference",
+        choices=list(RUNS),
+        default=next(iter(RUNS)),
+        help="the run the others are compared with (default: the paper's Euler; a cheaper "
+        "one measures a knob's own error, to be added to that run's against Euler)",
+    )
     args = p.parse_args(argv)
     print(
         "| case | run | dt_s | wall_s | max_tip_error_um | flux_um3_s | flux_error | "
         "rejected | factorizations | stopped |\n|---|---|---|---|---|---|---|---|---|---|"
     )
     for case in args.cases:
-        jobs = {name: run(args.out, case, name) for name in [next(iter(RUNS)), *args.runs]}
-        with xr.open_dataset(jobs["euler_1e-7"] / "result.h5", engine="h5netcdf") as ref:
+        names = dict.fromkeys([args.reference, *args.runs])
+        jobs = {name: run(args.out, case, name) for name in names}
+        with xr.open_dataset(jobs[args.reference] / "result.h5", engine="h5netcdf") as ref:
             ref = ref.load()
         for name, job in jobs.items():
             with xr.open_dataset(job / "result.h5", engine="h5netcdf") as ds:
