@@ -43,12 +43,8 @@ RUNS = {  # name: overrides; the first is the default reference
     # quick's filament with the paper's hook of two segments (docs/accuracy.md)
     "hook_1e-5": ["resolution=quick", "discretization.hook_ds=0.03"],
     "hook_5e-6": ["resolution=quick", "discretization.hook_ds=0.03", "solver.dt=5e-6"],
-    # a filament between the paper's and quick's, the paper's blob and hook
-    "filament_0.045": [
-        "discretization.ds=0.045",
-        "discretization.eps=0.105",
-        "discretization.hook_ds=0.03",
-    ],
+    # the paper's blob and hook on a filament of 0.045 um
+    "medium": ["resolution=medium"],
 }
 
 

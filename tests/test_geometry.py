@@ -88,6 +88,27 @@ def test_a_hook_of_its_own_spacing_keeps_the_helix_and_the_rest_state():
     assert np.abs(m).max() < 1e-12 * scene.flagella[0].bend
 
 
+@pytest.mark.parametrize("preset, ds", [("paper", 0.03), ("medium", 0.045)])
+def test_the_paper_and_medium_presets_share_the_papers_blob_and_hook(preset, ds):
+    """`resolution=medium` is the paper's physics on a coarser filament: the same blob and
+    the same 60 nm hook of two segments, only the filament's spacing differs."""
+    from hydra import compose, initialize_config_dir
+    from omegaconf import OmegaConf
+
+    from flagsim.cli.main import CONF
+    from flagsim.config.build import build_scene_from, to_config
+    from flagsim.config.schema import register
+
+    register()
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        cfg = compose("config", [f"resolution={preset}"])
+    scene = build_scene_from(to_config(OmegaConf.to_container(cfg, resolve=True)))
+    assert scene.eps == pytest.approx(0.105, rel=1e-12)
+    np.testing.assert_allclose(scene.ds[:2], 0.03, rtol=1e-12)
+    np.testing.assert_allclose(scene.ds[2:], ds, rtol=1e-12)
+    assert scene.ds.sum() == pytest.approx(9.06, rel=1e-12)
+
+
 def test_custom_form_builds_its_own_helix():
     f = Form("wide", pitch=3.0, radius=0.5, handedness=+1)
     ref = reference_rod(f, 0.06, 12.0, 0.05)
