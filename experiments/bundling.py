@@ -1,7 +1,7 @@
 """How a multi-flagella run bundles, over time: a Markdown table for docs/results.md.
 
     python experiments/bundling.py RESULT.h5 [--every 0.05] [--against OTHER.h5] [--to F]
-        [--rates T0:T1 ...]
+        [--rates T0:T1 ...] [--zipped]
 
 Per output time (every ``--every`` s): the mean and largest distance between free ends
 (a bundle is complete when every pair is within 0.5 um, flagsim.analysis.metrics), the
@@ -13,7 +13,9 @@ central one of Figs. 12-13), and below the table when each tip that had come wit
 0.5 um of F's left past 1 um, how far it went and when it came back within 0.5 um
 (flagsim.analysis.metrics.excursions); with ``--rates``, how fast each tip closed on F's
 over each span of time (flagsim.analysis.metrics.approach_rate): the bundle's zipping
-against a reversing flagellum's return.
+against a reversing flagellum's return; with ``--zipped``, each flagellum's arc length
+within 0.2 um of another (flagsim.analysis.metrics.contact_length): how far up from the
+hooks a bundle has zipped.
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ from flagsim.analysis.metrics import (
     BUNDLE_UM,
     MEET_UM,
     approach_rate,
+    contact_length,
     excursions,
     summary,
     suspect_frames,
@@ -48,7 +51,11 @@ def closest_points(X: np.ndarray, s: np.ndarray) -> tuple[float, str]:
 
 
 def table(
-    ds: xr.Dataset, every: float, other: xr.Dataset | None = None, to: int | None = None
+    ds: xr.Dataset,
+    every: float,
+    other: xr.Dataset | None = None,
+    to: int | None = None,
+    zipped: bool = False,
 ) -> str:
     t = ds.time.values
     tips = tip_distances(ds)
@@ -64,10 +71,12 @@ def table(
         "| t (s) | mean tip distance (um) | largest (um) | closest approach (um) | where (um) "
         "| contact force (pN) | flux (um^3/s) |"
         + (" tips from the other run (um) |" if other else "")
-        + (f" tips to flagellum {to} (um) |" if to is not None else ""),
+        + (f" tips to flagellum {to} (um) |" if to is not None else "")
+        + (f" arc within {MEET_UM} um of another (um) |" if zipped else ""),
         "|---|---|---|---|---|---|---|"
         + ("---|" if other else "")
-        + ("---|" if to is not None else ""),
+        + ("---|" if to is not None else "")
+        + ("---|" if zipped else ""),
     ]
     if to is not None:
         _, to_tip = tips_to(ds, to)
@@ -78,7 +87,8 @@ def table(
             f"| {t[k]:.3f} | {mean} | {largest} | {f'{d:.3f}' if where else '-'} | {where or '-'} "
             f"| {1e3 * force[k]:.3g} | {float(ds.flux.values[k]):.2f} |"
             + (f" {apart[k]:.4f} |" if other else "")
-            + (" " + " ".join(f"{x:.2f}" for x in to_tip[k]) + " |" if to is not None else "")
+            + (" " + _numbers(to_tip[k]) + " |" if to is not None else "")
+            + (" " + _numbers(contact_length(ds.X.values[k], ds.s.values)) + " |" if zipped else "")
         )
     return "\n".join(lines)
 
@@ -92,6 +102,9 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument(
         "--rates", nargs="+", default=[], metavar="T0:T1", help="spans (s) to read --to's rates"
     )
+    p.add_argument(
+        "--zipped", action="store_true", help="also each flagellum's arc length in contact"
+    )
     a = p.parse_args(argv)
     if a.rates and a.to is None:
         p.error("--rates reads the tips' distances to --to's: give --to")
@@ -104,7 +117,7 @@ def main(argv: list[str] | None = None) -> None:
     other = xr.open_dataset(a.against, engine="h5netcdf").load() if a.against else None
     with xr.open_dataset(a.result, engine="h5netcdf") as ds:
         ds = ds.load()
-    print(table(ds, a.every, other, a.to))
+    print(table(ds, a.every, other, a.to, a.zipped))
     print("\n" + footer(ds))
     if a.to is not None:
         print(departures(ds, a.to))
@@ -146,9 +159,7 @@ def rates(ds: xr.Dataset, to: int, spans: list[tuple[float, float]]) -> str:
         ends = [to_tip[int(np.abs(t - x).argmin())] for x in (start, end)]
         rate = approach_rate(t, to_tip, start, end)
         lines.append(
-            f"| {start:g}-{end:g} | "
-            + " | ".join(" ".join(f"{x:.2f}" for x in row) for row in (*ends, rate))
-            + " |"
+            f"| {start:g}-{end:g} | " + " | ".join(_numbers(row) for row in (*ends, rate)) + " |"
         )
     return "\n".join(lines)
 
@@ -191,6 +202,10 @@ def footer(ds: xr.Dataset) -> str:
             + " um^3/s"
         )
     return "\n".join([*lines, status])
+
+
+def _numbers(values: np.ndarray) -> str:
+    return " ".join(f"{x:.2f}" for x in values)
 
 
 def _mean(flux: np.ndarray) -> str:

@@ -130,11 +130,12 @@ def test_the_bundling_table_gives_fig14s_tip_distances_to_the_central_flagellum(
     ds = flagsim.simulate({**cfg, "solver": {"integrator": "euler", "dt": 1e-6}})
     out = tmp_path / "central.h5"
     ds.to_netcdf(out, engine="h5netcdf")
-    header, _, first = _bundling(out, "--to", "-1").splitlines()[:3]
-    assert header.endswith("tips to flagellum -1 (um) |")
-    to_centre = np.array(first.strip(" |").split("|")[-1].split(), float)
+    header, _, first = _bundling(out, "--to", "-1", "--zipped").splitlines()[:3]
+    assert header.endswith("tips to flagellum -1 (um) | arc within 0.2 um of another (um) |")
+    to_centre, zipped = (np.array(c.split(), float) for c in first.strip(" |").split("|")[-2:])
     assert to_centre.shape == (3,)
     np.testing.assert_allclose(to_centre, 2.45, atol=0.006)  # printed to 0.01 um
+    assert zipped.tolist() == [0.0] * 4  # the layout starts with no two flagella touching
 
 
 def test_the_bundling_footer_reads_first_meeting_and_completion_off_the_tips():
@@ -276,3 +277,19 @@ def test_bundling_and_fig14_read_a_tips_departure_and_return(tmp_path):
     png = tmp_path / "fig14.png"
     subprocess.run([sys.executable, str(FIGURES), "fig14", str(out), "-o", str(png)], check=True)
     assert png.stat().st_size > 10_000
+
+
+def test_contact_length_is_the_arc_within_reach_of_another_flagellum():
+    """Two rods along z, 0.1 um apart up to z = 1.5 um, the second then far off: the first's
+    points within 0.2 um of the second reach z = 1.5 + sqrt(0.2^2 - 0.1^2) = 1.67 um, the
+    second's all of its near stretch (each point half of its segments' 0.1 um)."""
+    from flagsim.analysis.metrics import contact_length
+
+    s = np.linspace(0.0, 3.0, 31)
+    X = np.zeros((2, 31, 3))
+    X[:, :, 2] = s
+    X[1, :, 0] = np.where(s <= 1.5 + 1e-12, 0.1, 5.0)
+    np.testing.assert_allclose(contact_length(X, s, 0.2), [0.05 + 16 * 0.1, 0.05 + 15 * 0.1])
+    X[1, 20:] = np.nan  # a shorter second flagellum: its missing points reach nothing
+    np.testing.assert_allclose(contact_length(X, s, 0.2), [1.65, 1.55])
+    assert contact_length(X[:1], s).tolist() == [0.0]  # one flagellum touches none

@@ -54,6 +54,25 @@ def closest_approach(ds: xr.Dataset) -> np.ndarray:
     return out
 
 
+def contact_length(X: np.ndarray, s: np.ndarray, within: float = MEET_UM) -> np.ndarray:
+    """(flagellum,) arc length (um) of each flagellum within ``within`` (um) of another at one
+    time, X (flagellum, point, 3) um (NaN past a shorter flagellum's end), s (point,) each
+    point's arc length from its motor, a point standing for half of each of its segments.
+    A bundle zips: a returning flagellum's stretch in contact grows from its hook up while
+    its tip still swings ~1 um out (Fig. 12), which the tips' distances alone do not see."""
+    half = np.diff(s) / 2
+    weight = np.concatenate([half, [0.0]]) + np.concatenate([[0.0], half])
+    out = np.zeros(X.shape[0])
+    for f in range(X.shape[0]):
+        others = np.delete(X, f, axis=0).reshape(-1, 3)
+        others = others[np.isfinite(others).all(axis=1)]
+        if not others.size:
+            continue
+        d = np.linalg.norm(X[f][:, None] - others[None], axis=-1).min(axis=1)
+        out[f] = weight[d < within].sum()  # NaN rows compare False
+    return out
+
+
 def suspect_frames(
     ds: xr.Dataset, factor: float = 4.0, floor_pN: float = 500.0, around: int = 3
 ) -> np.ndarray:
