@@ -1,0 +1,8 @@
+- experiment=fig8
+- discretization.ds=0.045
+- discretization.eps=0.105
+- discretization.hook_ds=0.03
+- output.flux.radii=[0.5,2,3,5]
+- output.flush_every=1
+- output.progress=false
+- resume=true
