@@ -90,8 +90,8 @@ def test_a_hook_of_its_own_spacing_keeps_the_helix_and_the_rest_state():
 
 @pytest.mark.parametrize("preset, ds", [("paper", 0.03), ("medium", 0.045)])
 def test_the_paper_and_medium_presets_share_the_papers_blob_and_hook(preset, ds):
-    """`resolution=medium` is the paper's physics on a coarser filament: the same blob and
-    the same 60 nm hook of two segments, only the filament's spacing differs."""
+    """`resolution=medium` keeps the paper's blob and its 60 nm hook of two segments; only
+    the filament's spacing differs (what that costs in accuracy: docs/accuracy.md)."""
     from hydra import compose, initialize_config_dir
     from omegaconf import OmegaConf
 
