@@ -293,3 +293,56 @@ def test_contact_length_is_the_arc_within_reach_of_another_flagellum():
     X[1, 20:] = np.nan  # a shorter second flagellum: its missing points reach nothing
     np.testing.assert_allclose(contact_length(X, s, 0.2), [1.65, 1.55])
     assert contact_length(X[:1], s).tolist() == [0.0]  # one flagellum touches none
+
+
+def test_rigid_rotation_loads_reproduce_the_motion_and_flip_their_thrust_with_handedness():
+    """The loads a turning helix needs give back, through the Stokes sums, its own rigid
+    motion (u = Omega x X, w = Omega at every blob); its mirror image turned the same way
+    pushes the other way along the axis (a reflection reverses the turn, not the thrust)."""
+    from flagsim.analysis.flow import rigid_rotation_loads
+    from flagsim.hydro import rs_velocities
+
+    theta = np.linspace(0.0, 4 * np.pi, 61)
+    X = np.c_[0.2 * np.cos(theta), -0.2 * np.sin(theta), 0.35 * theta]  # left-handed
+    omega = 2 * np.pi * 100.0 * np.array([0.0, 0.0, 1.0])
+    g, m = rigid_rotation_loads(X, 0.1, 1e-3, np.zeros(3), [0.0, 0.0, 2.0], 100.0)
+    u, w = rs_velocities(X, X, g, m, 0.1, 1e-3)
+    np.testing.assert_allclose(u, np.cross(omega, X), atol=1e-8 * 2 * np.pi * 100 * 0.2)
+    np.testing.assert_allclose(w, np.broadcast_to(omega, w.shape), atol=1e-8 * 628.3)
+    mirror = X * [1.0, -1.0, 1.0]
+    g_mirror, _ = rigid_rotation_loads(mirror, 0.1, 1e-3, np.zeros(3), [0, 0, 1], 100.0)
+    assert abs(g.sum(0)[2]) > 1e-3 * np.abs(g).sum()
+    assert g_mirror.sum(0)[2] == pytest.approx(-g.sum(0)[2], rel=1e-9)
+
+
+def test_resampling_a_rod_keeps_its_hook_nodes_and_spaces_the_rest_evenly():
+    """A rod along z with two hook nodes (0, 0.03 um) then 0.1 um spacing, resampled at
+    0.045 um from s = 0.06 um: the hook nodes stay, the rest lie on the rod 0.045 um apart."""
+    from flagsim.analysis.flow import resampled
+
+    s = np.concatenate([[0.0, 0.03], np.linspace(0.06, 2.76, 28)])
+    X = np.c_[np.zeros_like(s), np.zeros_like(s), s]
+    Y = resampled(s, X, 0.06, 0.045)
+    np.testing.assert_allclose(Y[:2, 2], [0.0, 0.03])
+    np.testing.assert_allclose(np.diff(Y[2:, 2]), 0.045)
+    assert Y[2, 2] == pytest.approx(0.06) and Y[-1, 2] == pytest.approx(2.76)
+    np.testing.assert_allclose(Y[:, :2], 0.0)
+
+
+def test_rigid_motion_recovers_a_turn_and_a_drift_and_leaves_what_is_not_rigid():
+    """Points turning at 100 Hz about a tilted axis while drifting: the fit gives the drift
+    and the turn back and leaves nothing; a bending added on top is what it leaves."""
+    from flagsim.analysis.metrics import rigid_motion
+
+    rng = np.random.default_rng(1)
+    X = rng.normal(size=(50, 3))
+    omega = 2 * np.pi * 100 * np.array([0.1, 0.0, 1.0])
+    v = np.array([3.0, -1.0, 2.0])
+    V = v + np.cross(omega, X - X.mean(0))
+    fit_v, fit_omega, rest = rigid_motion(X, V)
+    np.testing.assert_allclose(fit_v, v, atol=1e-9)
+    np.testing.assert_allclose(fit_omega, omega, atol=1e-9)
+    np.testing.assert_allclose(rest, 0.0, atol=1e-9)
+    bend = np.c_[np.zeros(50), np.zeros(50), 5.0 * (X[:, 0] ** 2 - (X[:, 0] ** 2).mean())]
+    _, _, rest = rigid_motion(X, V + bend)
+    assert np.linalg.norm(rest) > 0.5 * np.linalg.norm(bend - bend.mean(0))

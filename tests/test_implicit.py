@@ -779,3 +779,54 @@ def test_a_lone_rods_loads_show_no_sawtooth_between_refreshes(coarse_run):
     for row in (aged, fresh):
         assert row["largest_gap"] < 0.03 * abs(euler["mean_flux"])
     assert aged["node_gap_um"] < 1.5 * fresh["node_gap_um"]
+
+
+def test_rotation_resistance_of_a_runs_shape_is_converged_in_the_spacing(coarse_run):
+    """`flagsim-bench rotation-resistance`: the run's shape (one coarse rod, eps 0.35 um)
+    turned rigidly needs the same thrust and pumps the same flux at filament spacings of
+    0.1 and 0.08 um (eps/ds 3.5 and 4.4), with one flagellum "all" is the first alone, and
+    a spacing where the resistance solve turns to noise (eps/ds > 4.5) is refused."""
+    from flagsim.cli.bench import bench_rotation_resistance
+
+    rows = bench_rotation_resistance(coarse_run, None, [0.1, 0.08])
+    coarse, coarse_alone, fine, _ = rows
+    assert coarse["nodes"] < fine["nodes"] and coarse["flux_um3_s"] == coarse_alone["flux_um3_s"]
+    assert abs(fine["thrust_pN"]) > 0 and abs(fine["flux_um3_s"]) > 0
+    assert abs(float(coarse["flux_vs_finest_pct"])) < 1.0
+    assert abs(float(coarse["thrust_vs_finest_pct"])) < 1.0
+    with pytest.raises(ValueError, match="ill-conditioned"):
+        bench_rotation_resistance(coarse_run, None, [0.1, 0.07])
+
+
+def test_bundle_motion_reads_a_turning_flagellum_as_mostly_a_rigid_turn(coarse_run):
+    """`flagsim-bench bundle-motion` from a run's checkpoint (one coarse rod spinning up,
+    CCW): seven samples over 0.5-2 ms, it turns the motor's way at under the motor's
+    100 Hz, mostly rigidly (the part no rigid motion explains well under the node speed),
+    and pushes the fluid away from the motor; a span no sample fits in is refused."""
+    from flagsim.cli.bench import bench_bundle_motion
+
+    median, low, high = bench_bundle_motion(coarse_run, None, 2e-3, 2.5e-4, 5e-4)
+    assert median["samples"] == 7 and [r[""] for r in (median, low, high)] == [
+        "median",
+        "10 %",
+        "90 %",
+    ]
+    assert 0 < low["turn_Hz"] <= median["turn_Hz"] <= high["turn_Hz"] < 100
+    assert median["not_rigid_um_s"] < 0.2 * median["node_speed_um_s"]
+    assert median["thrust_pN"] > 0 and median["flux_um3_s"] > 0
+    with pytest.raises(ValueError, match="no sample"):
+        bench_bundle_motion(coarse_run, None, 1e-4, 2.5e-4, 5e-4)
+
+
+def test_a_step_override_keeps_the_time_of_a_runs_checkpoint(coarse_run):
+    """A checkpoint counts the run's own steps: measuring from it at another solver.dt (a
+    bench override) starts at the checkpoint's time, 1 ms, not at its step count times the
+    new step (the motors' angle would jump)."""
+    from omegaconf import OmegaConf
+
+    from flagsim.cli.bench import _run_state
+
+    run_dt = OmegaConf.load(Path(coarse_run) / ".hydra" / "config.yaml").solver.dt
+    config, *_, t = _run_state(coarse_run, None, None, [f"solver.dt={run_dt / 4}"])
+    assert config.solver.dt == pytest.approx(run_dt / 4)
+    assert t == pytest.approx(1e-3)

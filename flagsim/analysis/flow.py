@@ -1,5 +1,7 @@
 """The flow a flagellum's loads drive beside it, split by what applies them: how a motor
-model acts on a neighbour's hook (issue 10; docs/modelling.md, "Motor node")."""
+model acts on a neighbour's hook (issue 10; docs/modelling.md, "Motor node"); and the loads
+a fixed shape needs to turn rigidly, to tell the discrete hydrodynamics of a scene's
+geometry from its dynamics (docs/accuracy.md)."""
 
 from __future__ import annotations
 
@@ -7,6 +9,7 @@ import numpy as np
 
 from flagsim.dynamics.rhs import Model
 from flagsim.hydro import rs_velocity
+from flagsim.kernels.stokes import dense_mobility
 
 
 def lateral_flow(model: Model, X: np.ndarray, radius: float, heights: list[float]) -> list[dict]:
@@ -67,3 +70,28 @@ def _rest(parts: dict) -> tuple[np.ndarray, np.ndarray]:
     """Force and torque of every load but the tether's reaction (hook, filament, contact)."""
     g, m = (sum(parts[k][i] for k in ("hook", "filament", "contact")) for i in (0, 1))
     return g, m
+
+
+def rigid_rotation_loads(
+    X: np.ndarray, eps: float, mu: float, centre: np.ndarray, axis: np.ndarray, rate: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Force and torque (N, 3) each blob at X (um) applies to the fluid when all of them turn
+    as one rigid body at ``rate`` (Hz) about ``axis`` through ``centre``: node velocities
+    Omega x (X - centre), angular velocities Omega, solved on the dense regularized mobility
+    (6N unknowns: a few thousand nodes at most)."""
+    omega = 2.0 * np.pi * rate * np.asarray(axis, float) / np.linalg.norm(axis)
+    target = np.empty((X.shape[0], 6))
+    target[:, :3] = np.cross(omega, X - np.asarray(centre, float))
+    target[:, 3:] = omega
+    M = dense_mobility(np.ascontiguousarray(X, dtype=np.float64), eps, mu)
+    loads = np.linalg.solve(M, target.ravel()).reshape(-1, 6)
+    return loads[:, :3], loads[:, 3:]
+
+
+def resampled(s: np.ndarray, X: np.ndarray, keep_below: float, ds: float) -> np.ndarray:
+    """The polyline X(s) (one rod, um) through new nodes: those with s < ``keep_below`` as
+    they are (the hook), then evenly spaced, about ``ds`` (um) apart, from there to the tip."""
+    start = max(keep_below, s[0])
+    n = max(1, round((s[-1] - start) / ds))
+    grid = np.concatenate([s[s < start - 1e-9], np.linspace(start, s[-1], n + 1)])
+    return np.stack([np.interp(grid, s, X[:, c]) for c in range(3)], axis=1)

@@ -73,6 +73,21 @@ def contact_length(X: np.ndarray, s: np.ndarray, within: float = MEET_UM) -> np.
     return out
 
 
+def rigid_motion(X: np.ndarray, V: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The rigid motion v + omega x (X - c), c the centroid of X (N, 3, um), closest to the
+    node velocities V (N, 3, um/s) in least squares: (v um/s, omega rad/s, the part of V
+    it leaves, (N, 3))."""
+    r = X - X.mean(0)
+    A = np.zeros((X.shape[0], 3, 6))
+    A[:, :, :3] = np.eye(3)
+    A[:, 0, 4], A[:, 0, 5] = r[:, 2], -r[:, 1]  # omega x r = -[r]_x omega
+    A[:, 1, 3], A[:, 1, 5] = -r[:, 2], r[:, 0]
+    A[:, 2, 3], A[:, 2, 4] = r[:, 1], -r[:, 0]
+    sol = np.linalg.lstsq(A.reshape(-1, 6), V.ravel(), rcond=None)[0]
+    v, omega = sol[:3], sol[3:]
+    return v, omega, V - v - np.cross(omega, r)
+
+
 def suspect_frames(
     ds: xr.Dataset, factor: float = 4.0, floor_pN: float = 500.0, around: int = 3
 ) -> np.ndarray:

@@ -15,6 +15,8 @@
     flagsim-bench refresh RUN       # RUN's loads between the implicit stepper's refreshes
     flagsim-bench flux-disks RUN    # the flux through disks of several sizes at RUN's state
     flagsim-bench flux-disks RUN --by-part  # ... split by motor / hook / filament / contact
+    flagsim-bench rotation-resistance RUN  # RUN's shape turned rigidly, at several spacings
+    flagsim-bench bundle-motion RUN  # how RUN's flagella move over a short span from its state
 
 Prints a Markdown table of medians over repeats; docs/performance.md quotes it.
 """
@@ -414,11 +416,13 @@ def _run_state(run: str, state_path: str | None, precision: str | None, override
 
         register()
         with np.load(run) as z, initialize_config_dir(config_dir=CONF, version_base="1.3"):
+            run_dt = compose("config", z["overrides"].tolist()).solver.dt
             stored = compose("config", [*z["overrides"].tolist(), *overrides])
         cfg = OmegaConf.to_container(stored, resolve=True)
         state_path = state_path or run
     else:
         stored = OmegaConf.load(f"{run}/.hydra/config.yaml")
+        run_dt = stored.solver.dt
         cfg = OmegaConf.to_container(
             OmegaConf.merge(stored, OmegaConf.from_dotlist(list(overrides))), resolve=True
         )
@@ -426,7 +430,8 @@ def _run_state(run: str, state_path: str | None, precision: str | None, override
     config = to_config(cfg)
     model = Model(build_scene_from(config), precision or config.solver.precision)
     data = np.load(state_path or checkpoint_path(f"{run}/result.h5"))
-    t = float(data["t"]) if "t" in data.files else int(data["step"]) * config.solver.dt
+    # a checkpoint counts the run's own steps: an overridden solver.dt must not rescale them
+    t = float(data["t"]) if "t" in data.files else int(data["step"]) * float(run_dt)
     return config, model, data["X"], data["D"], t
 
 
@@ -486,6 +491,62 @@ def bench_flux_parts(run: str, state_path: str | None, radii: list[float]) -> li
             disk = Disk(tuple(centre), tuple(normal), r)
             row[f"radius_{r:g}_um"] = sum(disk_flux(disk, *s, sc.fluid.viscosity) for s in srcs)
         rows.append(row)
+    return rows
+
+
+# Above this eps/ds the dense resistance solve stops converging in ds: a 2.94 um rod at
+# eps 0.35 um gives the same flux to 0.3 % at eps/ds 2.3-4.4, 4 % off at 5 (session 25).
+MAX_EPS_OVER_DS = 4.5
+
+
+def bench_rotation_resistance(
+    run: str, state_path: str | None, spacings: list[float]
+) -> list[dict]:
+    """A run's shape at its checkpoint or a state, frozen and turned rigidly at 100 Hz about
+    its disk's normal through the filaments' centroid, its filaments resampled at each of
+    ``spacings`` (um; the hooks' nodes kept): the thrust (pN along the normal), torque
+    (pN nm) and flux (um^3/s, the run's disk) of the loads that motion needs, for all the
+    flagella and for the first alone.  Equal rows say the discrete hydrodynamics of this
+    geometry is converged in the spacing, so a gap between runs at two spacings is in their
+    dynamics (docs/accuracy.md, "A filament of ...")."""
+    from flagsim.analysis.flow import resampled, rigid_rotation_loads
+    from flagsim.config.build import flux_disk
+    from flagsim.hydro import disk_flux
+
+    config, model, X, _, t = _run_state(run, state_path, "float64", [])
+    sc = model.scene
+    disk = flux_disk(config, sc)
+    normal = np.asarray(disk.normal, float)
+    if min(spacings) < sc.eps / MAX_EPS_OVER_DS:
+        raise ValueError(
+            f"spacing {min(spacings):g} um is under eps/{MAX_EPS_OVER_DS:g} = "
+            f"{sc.eps / MAX_EPS_OVER_DS:.3g} um: a resistance problem on blobs that much wider "
+            "than their spacing is ill-conditioned (its loads turn to noise); use coarser spacings"
+        )
+    rods = [(sc.view(sc.s, f), sc.view(X, f), fl.hook_length) for f, fl in enumerate(sc.flagella)]
+    middle = np.concatenate([x[s > 0.25 * s[-1]] for s, x, _ in rods]).mean(0)
+    rows = []
+    for ds in spacings:
+        for name, chosen in (("all", rods), ("first alone", rods[:1])):
+            P = np.concatenate([resampled(s, x, hook, ds) for s, x, hook in chosen])
+            g, m = rigid_rotation_loads(P, sc.eps, sc.fluid.viscosity, middle, normal, 100.0)
+            torque = np.cross(P - middle, g).sum(0) + m.sum(0)
+            rows.append(
+                {
+                    "t_s": t,
+                    "filament_ds_um": ds,
+                    "flagella": name,
+                    "nodes": P.shape[0],
+                    "thrust_pN": float(g.sum(0) @ normal * 1e3),
+                    "torque_pN_nm": float(torque @ normal * 1e6),
+                    "flux_um3_s": disk_flux(disk, P, g, m, sc.eps, sc.fluid.viscosity),
+                }
+            )
+    finest = {r["flagella"]: r for r in rows if r["filament_ds_um"] == min(spacings)}
+    for r in rows:
+        f = finest[r["flagella"]]
+        r["flux_vs_finest_pct"] = f"{100 * (r['flux_um3_s'] / f['flux_um3_s'] - 1):+.3f}"
+        r["thrust_vs_finest_pct"] = f"{100 * (r['thrust_pN'] / f['thrust_pN'] - 1):+.3f}"
     return rows
 
 
@@ -557,7 +618,6 @@ def bench_step_convergence(
     limits that no config key sets (:class:`~flagsim.dynamics.implicit.LinearlyImplicit`'s
     ``wobble``, ``first_merge``, ``hold`` ...), to measure what each buys; each of
     ``variants`` (more such settings on top) is run at each step, in the order given."""
-    from flagsim.dynamics.integrators import make_stepper
     from flagsim.dynamics.rhs import State
 
     cases = [(None, dt, None, v) for dt in sorted(dts, reverse=True) for v in variants]
@@ -565,17 +625,8 @@ def bench_step_convergence(
     tips, rows = [], []
     for integrator, dt, precision, variant in cases:
         config, model, X, D, t0 = _run_state(run, state_path, precision, overrides)
-        solver = config.solver
-        integrator = integrator or solver.integrator
-        stepper = make_stepper(
-            integrator,
-            model.scene.eps,
-            solver.tolerance,
-            dt,
-            solver.block,
-            solver.refresh,
-            solver.merge,
-        )
+        integrator = integrator or config.solver.integrator
+        stepper = _stepper(config, model, integrator, dt)
         if integrator == "implicit":
             _set_limits(stepper, {**(stepper_settings or {}), **variant})
         state, per = State(X.copy(), D.copy(), np.zeros((0, 3))), round(every / dt)
@@ -633,23 +684,15 @@ def bench_refresh(
     from omegaconf import OmegaConf
 
     from flagsim.config.build import flux_disk
-    from flagsim.dynamics.integrators import make_stepper
     from flagsim.hydro import disk_flux
-    from flagsim.run import checkpoint_path
 
-    ckpt = np.load(state_path or checkpoint_path(f"{run}/result.h5"))
-    memory = {k[len("stepper_") :]: ckpt[k] for k in ckpt.files if k.startswith("stepper_")}
+    memory = _stepper_memory(run, state_path)
 
     def trajectory(integrator, dt, precision, refresh, stride):
         config, model, X, D, t0 = _run_state(run, state_path, precision)
         t0 = round(t0 / config.solver.dt) * config.solver.dt  # the run's own steps
         disk, mu = flux_disk(config, model.scene), model.scene.fluid.viscosity
-        stepper = make_stepper(
-            integrator, model.scene.eps, config.solver.tolerance, dt, config.solver.block,
-            refresh, config.solver.merge,
-        )  # fmt: skip
-        if hasattr(stepper, "recall"):
-            stepper.recall(memory)
+        stepper = _stepper(config, model, integrator, dt, refresh, memory)
         done = getattr(stepper, "factorizations", 0)
         state, fluxes, start = State(X.copy(), D.copy(), np.zeros((0, 3))), [], time.perf_counter()
         for i in range(round(span / dt)):
@@ -686,6 +729,98 @@ def bench_refresh(
     euler_row = {k: "" for k in rows[0]} | {"stepper": f"euler {euler_dt:g} s, float64"}
     euler_row["mean_flux"] = round(float(euler[skip:].mean()), 2)
     return [euler_row | {"wall_s": round(wall, 1)}, *rows]
+
+
+def _stepper(config, model, integrator: str, dt: float, refresh=None, memory=None):
+    """A stepper of the run's solver settings (``refresh`` steps between refreshes: the
+    run's when None), its memory recalled from ``memory`` (:func:`_stepper_memory`)."""
+    from flagsim.dynamics.integrators import make_stepper
+
+    sol = config.solver
+    stepper = make_stepper(
+        integrator, model.scene.eps, sol.tolerance, dt, sol.block, refresh or sol.refresh, sol.merge
+    )
+    if memory and hasattr(stepper, "recall"):
+        stepper.recall(memory)
+    return stepper
+
+
+def _stepper_memory(run: str, state_path: str | None) -> dict:
+    """What a run's stepper kept in its checkpoint (or the state file): step, holds, rates."""
+    from flagsim.run import checkpoint_path
+
+    ckpt = np.load(state_path or checkpoint_path(f"{run}/result.h5"))
+    return {k[len("stepper_") :]: ckpt[k] for k in ckpt.files if k.startswith("stepper_")}
+
+
+def bench_bundle_motion(
+    run: str,
+    state_path: str | None,
+    span: float,
+    every: float,
+    skip: float,
+    overrides: list[str] = (),
+    every_sample: bool = False,
+) -> list[dict]:
+    """How a run's flagella move, every ``every`` s over ``span`` s of its own stepper from
+    its checkpoint or a state (the first ``skip`` s, where a stored state settles, left
+    out): the flux (um^3/s, its disk), the rigid motion closest to the velocities of the
+    filaments' nodes (s > a quarter of each filament; :func:`rigid_motion`) as a turn
+    about the disk's normal (Hz) and the tilt of its axis (deg), the root-mean-square node
+    speed and the part of it no rigid motion explains (um/s), the filaments' elastic thrust
+    along the normal (pN) and the contact pairs: medians and 10-90 % ranges over the span.
+    ``overrides``: config changes (e.g. ``solver.dt=2.5e-6``, to see what the step decides);
+    ``every_sample``: a row per sample instead, to pair runs at other steps sample by sample."""
+    from flagsim.analysis.metrics import rigid_motion
+    from flagsim.config.build import flux_disk
+    from flagsim.hydro import disk_flux
+
+    config, model, X, D, t0 = _run_state(run, state_path, None, overrides)
+    sc, dt = model.scene, config.solver.dt
+    stepper = _stepper(
+        config, model, config.solver.integrator, dt, None, _stepper_memory(run, state_path)
+    )
+    disk = flux_disk(config, sc)
+    normal = np.asarray(disk.normal, float)
+    filament = np.concatenate(
+        [sc.view(sc.s, f) > 0.25 * sc.view(sc.s, f)[-1] for f in range(sc.n_flagella)]
+    )
+    state, per, samples = State(X.copy(), D.copy(), np.zeros((0, 3))), round(every / dt), []
+    for i in range(round(span / dt)):
+        state = stepper(model, state, t0 + i * dt, dt)
+        t = t0 + (i + 1) * dt
+        if (i + 1) % per or t - t0 < skip - 1e-12:
+            continue
+        V, _, _ = model.rates(state, t)
+        _, omega, rest = rigid_motion(state.X[filament], V[filament])
+        elastic = (model.g - model.g_contact)[filament].sum(0)
+        samples.append(
+            {
+                "t_s": t,
+                "flux_um3_s": sum(
+                    disk_flux(disk, *src, sc.fluid.viscosity) for src in model.sources(state.X)
+                ),
+                "turn_Hz": omega @ normal / (2 * np.pi),
+                "turn_axis_tilt_deg": np.degrees(
+                    np.arccos(abs(omega @ normal) / np.linalg.norm(omega))
+                ),
+                "node_speed_um_s": np.sqrt((V[filament] ** 2).sum(1).mean()),
+                "not_rigid_um_s": np.sqrt((rest**2).sum(1).mean()),
+                "thrust_pN": elastic @ normal * 1e3,
+                "contact_pairs": float(model.contact_pairs),
+            }
+        )
+    if not samples:
+        raise ValueError(
+            f"no sample: --span {span} s is not past --skip {skip} s by --every {every} s"
+        )
+    if every_sample:
+        return samples
+    rows, kept = [], [k for k in samples[0] if k != "t_s"]
+    for name, q in (("median", 50), ("10 %", 10), ("90 %", 90)):
+        row = {"t_s": f"{t0:g}-{t0 + span:g}", "samples": len(samples), "": name}
+        rows.append(row | {k: float(np.percentile([r[k] for r in samples], q)) for k in kept})
+    return rows
 
 
 def _set_limits(stepper, settings: dict) -> None:
@@ -1047,6 +1182,23 @@ def main(argv: list[str] | None = None) -> None:
     lf.add_argument("--state", help="an .npz with X, D, t (default: the run's checkpoint)")
     lf.add_argument("--radius", type=float, default=1.2, help="um from the motor axis")
     lf.add_argument("--heights", type=float, nargs="+", default=[0.06, 0.5, 1.0, 2.0, 4.0, 8.0])
+    rr = sub.add_parser(
+        "rotation-resistance",
+        help="a run's shape turned rigidly: thrust, torque, flux at several filament spacings",
+    )
+    rr.add_argument("run", help="a job directory (its .hydra/config.yaml gives the scene)")
+    rr.add_argument("--state", help="an .npz with X, D, t (default: the run's checkpoint)")
+    rr.add_argument("--spacings", type=float, nargs="+", default=[0.045, 0.03], help="um")
+    bm = sub.add_parser(
+        "bundle-motion", help="how a run's flagella move: turn, non-rigid part, thrust, flux"
+    )
+    bm.add_argument("run", help="a job directory (its .hydra/config.yaml gives the scene)")
+    bm.add_argument("--state", help="an .npz with X, D, t (default: the run's checkpoint)")
+    bm.add_argument("--span", type=float, default=0.01, help="simulated time, s")
+    bm.add_argument("--every", type=float, default=2.5e-4, help="sample interval, s")
+    bm.add_argument("--skip", type=float, default=1e-3, help="first span left out, s")
+    bm.add_argument("--samples", action="store_true", help="a row per sample")
+    bm.add_argument("overrides", nargs="*", help="config changes, e.g. solver.dt=2.5e-6")
     sub.add_parser("integrators", help="error against cost of Euler and Heun")
     sub.add_parser("peak", help="scalar FMA throughput (to infer the clock and FLOP peak)")
     args = p.parse_args(argv)
@@ -1092,6 +1244,19 @@ def main(argv: list[str] | None = None) -> None:
     elif args.what == "lateral-flow":
         summary, rows = bench_lateral_flow(args.run, args.state, args.radius, args.heights)
         print("# " + ", ".join(f"{k} {v:.4g}" for k, v in summary.items()))
+        print(_table(rows))
+    elif args.what == "rotation-resistance":
+        try:
+            print(_table(bench_rotation_resistance(args.run, args.state, args.spacings)))
+        except ValueError as e:
+            p.error(str(e))
+    elif args.what == "bundle-motion":
+        try:
+            rows = bench_bundle_motion(
+                args.run, args.state, args.span, args.every, args.skip, args.overrides, args.samples
+            )
+        except ValueError as e:
+            p.error(str(e))
         print(_table(rows))
     elif args.what == "split":
         print(_table(bench_split(args.ds)))

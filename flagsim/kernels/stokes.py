@@ -239,3 +239,17 @@ def pair_mobility(dx, dy, dz, eps, mu, out):  # pragma: no cover - compiled
     for i in range(3):
         out[i, 3 + i] = 0.0
         out[3 + i, i] = 0.0
+
+
+@nb.njit(cache=True, boundscheck=False, error_model="numpy")
+def dense_mobility(X, eps, mu):  # pragma: no cover - compiled
+    """(6N, 6N) mobility of N blobs at X (N, 3): (u, w) of every node = M @ (g, m) of all,
+    node-major, :func:`pair_mobility` per block (symmetric positive definite)."""
+    n = X.shape[0]
+    M = np.empty((6 * n, 6 * n))
+    P = np.empty((6, 6))
+    for i in range(n):
+        for k in range(n):
+            pair_mobility(X[i, 0] - X[k, 0], X[i, 1] - X[k, 1], X[i, 2] - X[k, 2], eps, mu, P)
+            M[6 * i : 6 * i + 6, 6 * k : 6 * k + 6] = P
+    return M

@@ -146,18 +146,18 @@ hydra:
   runtime:
     version: 1.3.8
     version_base: '1.3'
-    cwd: /work/runs8
+    cwd: /work/runs25
     config_sources:
     - path: hydra.conf
       schema: pkg
       provider: hydra
-    - path: /work/runs8/conf
+    - path: /work/runs25/conf
       schema: file
       provider: main
     - path: ''
       schema: structured
       provider: schema
-    output_dir: /work/runs8/results/fig12_paper_s19
+    output_dir: /work/runs25/results/fig12_paper_s19
     choices:
       experiment: fig12
       solver: implicit
