@@ -32,6 +32,7 @@ from flagsim.analysis.metrics import (
     approach_rate,
     contact_length,
     excursions,
+    frame_flux,
     summary,
     suspect_frames,
     tip_distances,
@@ -65,6 +66,7 @@ def table(
         apart[:n] = np.linalg.norm(ds.tip.values[:n] - other.tip.values[:n], axis=-1).max(-1)
     # g um/s^2 -> pN: 1e-3 kg x 1e-6 m / s^2 = 1e-9 N
     force = ds.contact_force.values.sum(axis=1) if "contact_force" in ds else np.zeros(t.size)
+    flux = frame_flux(ds)
     keep = np.flatnonzero(np.isclose(np.mod(t + 1e-9, every), 0.0, atol=2e-9))
     keep = np.union1d(keep, [t.size - 1])
     lines = [
@@ -85,7 +87,7 @@ def table(
         mean, largest = (f"{tips[k].mean():.3f}", f"{tips[k].max():.3f}") if tips.size else "--"
         lines.append(
             f"| {t[k]:.3f} | {mean} | {largest} | {f'{d:.3f}' if where else '-'} | {where or '-'} "
-            f"| {1e3 * force[k]:.3g} | {float(ds.flux.values[k]):.2f} |"
+            f"| {1e3 * force[k]:.3g} | {flux[k]:.2f} |"
             + (f" {apart[k]:.4f} |" if other else "")
             + (" " + _numbers(to_tip[k]) + " |" if to is not None else "")
             + (" " + _numbers(contact_length(ds.X.values[k], ds.s.values)) + " |" if zipped else "")
@@ -168,7 +170,7 @@ def footer(ds: xr.Dataset) -> str:
     """When the flagella first met and when the bundle was complete (the definitions of
     flagsim.analysis.metrics), the mean flux before and after, the motors' torques once
     bundled, and how the run ended."""
-    row, t, flux = summary(ds), ds.time.values, ds.flux.values
+    row, t, flux = summary(ds), ds.time.values, frame_flux(ds)
     status = f"run complete: {ds.attrs.get('complete')}, stop: {ds.attrs.get('stop_reason', '')}"
     if "bundle_complete_s" not in row:  # one flagellum: nothing to bundle
         return f"one flagellum: mean flux (t = 0 left out) {_mean(flux[1:])}\n{status}"

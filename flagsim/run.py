@@ -18,10 +18,15 @@ from flagsim.config.schema import Config
 from flagsim.dynamics.integrators import make_stepper
 from flagsim.dynamics.rhs import Model, State, cuda_available, resolve_backend, simulated_cuda
 from flagsim.dynamics.stability import euler_limit, step_limit
-from flagsim.simulation.diagnostics import FrameSpec
+from flagsim.simulation.diagnostics import FrameSpec, sample_every
 from flagsim.simulation.guard import BlowupGuard, check_interval
 from flagsim.simulation.loop import Simulation, steps_between
-from flagsim.simulation.output import MemoryWriter, NetCDFWriter, load_checkpoint
+from flagsim.simulation.output import (
+    MemoryWriter,
+    NetCDFWriter,
+    load_checkpoint,
+    load_frame_memory,
+)
 from flagsim.simulation.progress import Progress, ProgressLog, interactive
 from flagsim.simulation.stops import BundleStop, bundled_since
 
@@ -93,8 +98,17 @@ def simulate(
     )
     model = Model(scene, solver.precision, backend(solver.backend))
     n_steps = round(config.t_end / dt)
+    average = None
+    if config.output.flux.average_every is not None:
+        steps = sample_every(config.output.flux.average_every, every, dt)
+        average = (steps, steps * dt)
     spec = FrameSpec(
-        scene, flux_disk(config, scene), config.output.triads, stepper, config.output.flux.radii
+        scene,
+        flux_disk(config, scene),
+        config.output.triads,
+        stepper,
+        config.output.flux.radii,
+        average,
     )
     attrs = run_attrs(config, scene, dt) | {"backend": model.backend}
     state, step0, point = model.initial_state(), 0, None
@@ -111,6 +125,8 @@ def simulate(
         state = State(X, D, P)
         if hasattr(stepper, "recall"):
             stepper.recall(memory)
+        if spec.average is not None:
+            spec.average.resume(load_frame_memory(checkpoint_path(output)), step0)
     if output is None:
         writer = MemoryWriter(every, spec)
     else:
@@ -123,7 +139,9 @@ def simulate(
             checkpoint=checkpoint_path(output),
             resume_from=None if point is None else step0 * dt,
         )
-    callbacks = [BlowupGuard(check_interval(dt, every), config.solver.max_strain), writer]
+    callbacks = [BlowupGuard(check_interval(dt, every), config.solver.max_strain)]
+    callbacks += [spec.average] if spec.average is not None else []  # before the writer
+    callbacks.append(writer)
     if config.stop.bundled_for is not None:
         since = None if output is None or not step0 else _bundled_since(output, step0 * dt, config)
         tips = scene.offsets[1:] - 1
@@ -197,6 +215,7 @@ def _comparable(config_yaml: str) -> dict:
     c.get("output", {}).pop("progress", None)
     c.get("output", {}).pop("flush_every", None)
     c.get("output", {}).get("flux", {}).pop("radii", None)  # checked by _resume_point
+    c.get("output", {}).get("flux", {}).pop("average_every", None)  # a measurement's cadence
     solver = c.get("solver", {})
     # the cap on the implicit clusters' growth decides only how a substep in trouble is
     # remedied (more implicit or a shorter substep), as the stepper's other internal limits

@@ -140,8 +140,8 @@ def test_the_bundling_table_gives_fig14s_tip_distances_to_the_central_flagellum(
 
 def test_the_bundling_footer_reads_first_meeting_and_completion_off_the_tips():
     """Three frames of Fig. 12's layout made up: apart, then two flagella 0.1 um apart (met),
-    then every tip within 0.1 um (complete): the footer gives those times, and the flux and
-    each motor's torque from completion on."""
+    then every tip within 0.1 um (complete): the footer gives those times, and the flux (the
+    frames' interval means) and each motor's torque from completion on."""
 
     import xarray as xr
 
@@ -159,7 +159,8 @@ def test_the_bundling_footer_reads_first_meeting_and_completion_off_the_tips():
     ds = ds.assign(
         X=(ds.X.dims, X),
         tip=(ds.tip.dims, tip),
-        flux=("time", [0.0, 5.0, 7.0]),
+        flux=("time", [0.0, 50.0, 70.0]),  # instants: the footer takes the interval means
+        flux_mean=("time", [0.0, 5.0, 7.0]),
         motor_torque=(ds.motor_torque.dims, torque),
     )
     bundling = _experiment("bundling")
@@ -346,3 +347,15 @@ def test_rigid_motion_recovers_a_turn_and_a_drift_and_leaves_what_is_not_rigid()
     bend = np.c_[np.zeros(50), np.zeros(50), 5.0 * (X[:, 0] ** 2 - (X[:, 0] ** 2).mean())]
     _, _, rest = rigid_motion(X, V + bend)
     assert np.linalg.norm(rest) > 0.5 * np.linalg.norm(bend - bend.mean(0))
+
+
+def test_frame_flux_takes_the_interval_means_where_recorded_and_the_instants_before():
+    """A run resumed from a file without flux_mean has NaN there for its early frames: the
+    means over frames take those frames' instants and the later frames' interval means."""
+    from flagsim.analysis.metrics import frame_flux
+
+    t = np.arange(4) * 5e-3
+    ds = xr.Dataset({"flux": ("time", [1.0, 2.0, 3.0, 4.0])}, coords={"time": t})
+    np.testing.assert_array_equal(frame_flux(ds), [1.0, 2.0, 3.0, 4.0])
+    ds["flux_mean"] = ("time", [np.nan, np.nan, 2.5, 3.5])
+    np.testing.assert_array_equal(frame_flux(ds), [1.0, 2.0, 2.5, 3.5])

@@ -63,6 +63,26 @@ def test_killed_job_keeps_its_frames_and_resumes_to_the_same_answer(tmp_path):
         np.testing.assert_array_equal(a.time.values, b.time.values)
         np.testing.assert_array_equal(a.X.values, b.X.values)
         np.testing.assert_array_equal(a.flux.values, b.flux.values)
+        np.testing.assert_array_equal(a.flux_mean.values, b.flux_mean.values)
+
+
+def test_flux_mean_is_the_mean_of_the_flux_at_the_sample_steps(tmp_path):
+    """A frame's flux_mean is the mean of the instantaneous flux at every sample step of its
+    interval, its own step the last: the same run with frames at the sample interval gives
+    those fluxes (frames 5e-4 s apart, samples 1e-4 s; the first frame has one sample)."""
+    coarse, fine = tmp_path / "coarse", tmp_path / "fine"
+    subprocess.run(job(coarse, "t_end=2e-3", "output.flux.average_every=1e-4"), check=True)
+    subprocess.run(job(fine, "t_end=2e-3", "output.every=1e-4"), check=True)
+    with (
+        xr.open_dataset(coarse / "result.h5", engine="h5netcdf") as a,
+        xr.open_dataset(fine / "result.h5", engine="h5netcdf") as b,
+    ):
+        assert a.attrs["flux_sample_interval_s"] == pytest.approx(1e-4)
+        flux = b.flux.values
+        expected = [flux[0], *(flux[1 + 5 * k : 6 + 5 * k].mean() for k in range(4))]
+        np.testing.assert_allclose(a.flux_mean.values, expected, rtol=1e-12)
+        np.testing.assert_allclose(a.flux.values, flux[::5], rtol=1e-12)
+        assert np.abs(a.flux_mean.values[1:] - a.flux.values[1:]).max() > 0  # spinning up
 
 
 # Kill the job from inside its third batch write, after HDF5 has flushed the resized file.

@@ -187,6 +187,18 @@ def approach_rate(t: np.ndarray, d: np.ndarray, start: float, end: float) -> np.
     return -np.tensordot(tt, dd, axes=(0, 0)) / (tt @ tt)
 
 
+def frame_flux(ds: xr.Dataset) -> np.ndarray:
+    """Each frame's flux (um^3/s) for means over frames: its interval's mean (flux_mean)
+    where the run recorded one, else the frame's instant (runs from before flux_mean, and
+    their frames before a resume).  Instants half a motor turn apart see two phases of a
+    bundle's turn only: docs/accuracy.md, "frames are a stroboscope"."""
+    flux = ds.flux.values
+    if "flux_mean" not in ds:
+        return flux
+    mean = ds.flux_mean.values
+    return np.where(np.isfinite(mean), mean, flux)
+
+
 def summary(ds: xr.Dataset, meet: float = MEET_UM, bundle: float = BUNDLE_UM) -> dict:
     """Metrics of one run: steady flux and energies, axis tilt, bundle onset and completion,
     tips.  A result without frames (a job killed before its first) says so, and nothing
@@ -202,7 +214,7 @@ def summary(ds: xr.Dataset, meet: float = MEET_UM, bundle: float = BUNDLE_UM) ->
         "complete": int(ds.attrs.get("complete", 1)),
         # why an incomplete run stopped: "hook folded" (Fig. 10's buckling) or "blew up"
         "stop_reason": str(ds.attrs.get("stop_reason", "")),
-        "mean_flux_um3_s": float(ds.flux.values[late].mean()),
+        "mean_flux_um3_s": float(frame_flux(ds)[late].mean()),
         "mean_bend_energy": float(ds.energy.sel(kind="bend").values[late].mean()),
         "mean_twist_energy": float(ds.energy.sel(kind="twist").values[late].mean()),
         "max_tilt_deg": _max(axis_tilt_deg(ds)),

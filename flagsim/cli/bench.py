@@ -796,7 +796,7 @@ def bench_bundle_motion(
         elastic = (model.g - model.g_contact)[filament].sum(0)
         samples.append(
             {
-                "t_s": t,
+                "t_s": f"{t:.6f}",
                 "flux_um3_s": sum(
                     disk_flux(disk, *src, sc.fluid.viscosity) for src in model.sources(state.X)
                 ),

@@ -261,6 +261,8 @@ def check(c: Config) -> None:
     positive("output.flux.radius", c.output.flux.radius)
     for r in c.output.flux.radii:
         positive("output.flux.radii", r)
+    if c.output.flux.average_every is not None:
+        positive("output.flux.average_every", c.output.flux.average_every)
     vector("output.flux.center", c.output.flux.center)
     vector("output.flux.normal", c.output.flux.normal)
     if c.output.flux.normal is not None and not any(c.output.flux.normal):

@@ -187,6 +187,10 @@ class FluxConfig:
     offset: float = 1.0  # um beyond the tip of the reference shape (when center is null)
     # also the flux through disks of these radii (um), concentric with it: flux_by_radius
     radii: list[float] = field(default_factory=list)
+    # s between the samples of flux_mean, the flux averaged over each frame's interval (the
+    # frame's `flux` is one instant: frames half a motor turn apart see two phases only);
+    # rounded to a whole divisor of the frame's steps; null: no flux_mean
+    average_every: float | None = 2.5e-4
 
 
 @dataclass

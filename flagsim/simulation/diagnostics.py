@@ -40,8 +40,18 @@ STEPPER_COUNTS = {
 class FrameSpec:
     """Dataset layout of a scene and the frame computation."""
 
-    def __init__(self, scene: Scene, disk: Disk, triads: bool = False, stepper=None, radii=()):
+    def __init__(
+        self,
+        scene: Scene,
+        disk: Disk,
+        triads: bool = False,
+        stepper=None,
+        radii=(),
+        average: tuple[int, float] | None = None,
+    ):
         self.scene = scene
+        # (steps, s) between flux samples: a callback sampling it for the frames' flux_mean
+        self.average = None if average is None else FluxAverage(*average, self.flux)
         # what the stepper did, where it keeps count (the adaptive and implicit ones)
         self._stepper_keys = [k for k in STEPPER_COUNTS if hasattr(stepper, k)]
         self.disk = disk
@@ -134,6 +144,16 @@ class FrameSpec:
                 },
             ),
         }
+        if self.average is not None:
+            v["flux_mean"] = (
+                (),
+                "f8",
+                {
+                    "units": "um3 s-1",
+                    "long_name": "flux through the disk averaged over the frame's interval "
+                    "(samples every `flux_sample_interval_s`, the frame's own the last)",
+                },
+            )
         if self.triads:
             v["D"] = (
                 ("flagellum", "point", "director", "xyz"),
@@ -198,7 +218,7 @@ class FrameSpec:
         j = self._first_segs
         sources = model.sources(state.X)  # the nodes' and a cell body's
         mu = sc.fluid.viscosity
-        flux = sum(disk_flux(self.disk, *src, mu, quadrature=self._quad) for src in sources)
+        flux = self.flux(model, state.X)
         out = {
             "X": _pad(state.X, self._nodes),
             "tip": state.X[self._tips],
@@ -212,6 +232,8 @@ class FrameSpec:
             "energy": e.sum(axis=0),
             "flux": np.array(flux),
         }
+        if self.average is not None:
+            out["flux_mean"] = np.array(self.average.take())
         if self.triads:
             out["D"] = _pad(state.D, self._nodes)
         if sc.n_flagella > 1:
@@ -233,8 +255,14 @@ class FrameSpec:
             )
         return out
 
+    def flux(self, model, X: np.ndarray) -> float:
+        """The flux (um^3/s) through the disk of the loads ``model`` holds for positions X."""
+        mu = self.scene.fluid.viscosity
+        return sum(disk_flux(self.disk, *s, mu, quadrature=self._quad) for s in model.sources(X))
+
     def attrs(self) -> dict:
-        return {
+        extra = {} if self.average is None else {"flux_sample_interval_s": self.average.interval}
+        return extra | {
             "flux_disk_center_um": list(self.disk.center),
             "flux_disk_normal": list(self.disk.normal),
             "flux_disk_radius_um": self.disk.radius,
@@ -257,3 +285,52 @@ def _pad(packed: np.ndarray, idx: np.ndarray, fill=np.nan) -> np.ndarray:
     out = out.astype(np.result_type(out, np.asarray(fill)), copy=False)
     out[idx < 0] = fill
     return out
+
+
+class FluxAverage:
+    """A callback that samples the flux every ``every`` steps (``interval`` s) for a frame's
+    flux_mean: :meth:`take` gives the mean of the samples since the last take and starts
+    anew.  It runs before the writer, so a frame's own sample is its interval's last.
+
+    A checkpoint keeps the last take's sums (:meth:`memory`), so that a resumed run, which
+    recomputes its checkpoint's frame, gives it the same mean (:meth:`resume`)."""
+
+    def __init__(self, every: int, interval: float, spec_flux):
+        self.every = every
+        self.interval = interval
+        self._flux = spec_flux  # (model, X) -> um^3/s
+        self._sum, self._count, self._taken = 0.0, 0, (np.nan, 0)
+        self._skip_through = -1  # steps already in the sums (a resumed run's first)
+
+    def __call__(self, sim) -> None:
+        if sim.step <= self._skip_through:
+            return
+        sim.model.loads(sim.state.X, sim.state.D, sim.t)
+        self._sum += self._flux(sim.model, sim.state.X)
+        self._count += 1
+
+    def take(self) -> float:
+        """Mean flux (um^3/s) of the samples since the last take (NaN: none)."""
+        mean = self._sum / self._count if self._count else np.nan
+        self._taken = (self._sum, self._count)
+        self._sum, self._count = 0.0, 0
+        return mean
+
+    def memory(self) -> dict[str, np.ndarray]:
+        """The last take's sums, for a checkpoint written after that frame."""
+        return {"flux_sum": np.array(self._taken[0]), "flux_count": np.array(self._taken[1])}
+
+    def resume(self, memory: dict, step: int) -> None:
+        """Go on from a checkpoint at ``step``: its frame's sums as the pending ones (a
+        checkpoint from before flux_mean: NaN for that frame), its sample not taken again."""
+        self._sum = float(memory.get("flux_sum", np.nan))
+        self._count = int(memory.get("flux_count", 1))
+        self._skip_through = step
+
+
+def sample_every(interval: float, frame_steps: int, dt: float) -> int:
+    """Steps between flux samples: the divisor of ``frame_steps`` closest to ``interval``
+    s, so every frame's own step is sampled (and a resumed run's first)."""
+    target = interval / dt
+    divisors = [d for d in range(1, frame_steps + 1) if frame_steps % d == 0]
+    return min(divisors, key=lambda d: (abs(d - target), d))

@@ -150,7 +150,8 @@ class NetCDFWriter:
                 del f.attrs["stop_reason"]  # a resumed run is no longer stopped
             f.attrs.update(status)
         if self.checkpoint is not None and self._pending:
-            save_checkpoint(self.checkpoint, sim, self._pending[-1][0])
+            frame = self.spec.average.memory() if self.spec.average is not None else {}
+            save_checkpoint(self.checkpoint, sim, self._pending[-1][0], frame)
         self._pending = []
 
     def finish(self, sim) -> None:
@@ -173,18 +174,26 @@ def _create_variable(f, name: str, dims: tuple, dtype: str, vattrs: dict, sizes:
     var.attrs.update(vattrs)
 
 
-def save_checkpoint(path: Path, sim, t_frame: float) -> None:
+def save_checkpoint(path: Path, sim, t_frame: float, frame: dict | None = None) -> None:
     """The state at the last written frame (written atomically: a kill leaves the old one),
     with what the stepper remembers between steps (its ``memory()``: an adaptive stepper's
-    next substep, say), so that a resumed run repeats the uninterrupted one."""
+    next substep, say) and what that frame's diagnostics need to be recomputed (``frame``:
+    :meth:`FluxAverage.memory`), so that a resumed run repeats the uninterrupted one."""
     if t_frame != sim.t:
         return  # the state in hand is not the frame's: keep the previous checkpoint
     tmp = path.with_suffix(".tmp.npz")
     st = sim.state
     memory = sim.stepper.memory() if hasattr(sim.stepper, "memory") else {}
     stepper = {f"stepper_{k}": v for k, v in memory.items()}
-    np.savez(tmp, step=sim.step, X=st.X, D=st.D, P=st.P, **stepper)
+    kept = {f"frame_{k}": v for k, v in (frame or {}).items()}
+    np.savez(tmp, step=sim.step, X=st.X, D=st.D, P=st.P, **stepper, **kept)
     tmp.replace(path)
+
+
+def load_frame_memory(path: Path) -> dict[str, np.ndarray]:
+    """What :func:`save_checkpoint` kept for its frame's diagnostics (empty before there was)."""
+    with np.load(path) as z:
+        return {k.removeprefix("frame_"): z[k] for k in z.files if k.startswith("frame_")}
 
 
 def load_checkpoint(path: Path):

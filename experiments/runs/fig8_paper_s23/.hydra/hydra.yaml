@@ -147,18 +147,18 @@ hydra:
   runtime:
     version: 1.3.8
     version_base: '1.3'
-    cwd: /work/runs8
+    cwd: /work/runs25
     config_sources:
     - path: hydra.conf
       schema: pkg
       provider: hydra
-    - path: /work/runs8/conf
+    - path: /work/runs25/conf
       schema: file
       provider: main
     - path: ''
       schema: structured
       provider: schema
-    output_dir: /work/runs8/results/fig8_paper_s23
+    output_dir: /work/runs25/results/fig8_paper_s23
     choices:
       experiment: fig8
       solver: implicit
