@@ -508,7 +508,7 @@ def bench_rotation_resistance(
     (pN nm) and flux (um^3/s, the run's disk) of the loads that motion needs, for all the
     flagella and for the first alone.  Equal rows say the discrete hydrodynamics of this
     geometry is converged in the spacing, so a gap between runs at two spacings is in their
-    dynamics (docs/accuracy.md, "A filament of ...")."""
+    dynamics (docs/accuracy.md, "Where the bundle's flux gap sits")."""
     from flagsim.analysis.flow import resampled, rigid_rotation_loads
     from flagsim.config.build import flux_disk
     from flagsim.hydro import disk_flux
