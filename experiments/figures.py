@@ -22,7 +22,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from flagsim.analysis.metrics import excursions, tips_to
+from flagsim.analysis.metrics import excursions, frame_flux, tips_to
 
 
 def _open(path):
@@ -144,11 +144,13 @@ def fig6(ds, ax):
 
 def fig9(datasets, ax, window: float = 0.05):
     """Flux over time per run, thin frame by frame and bold as a running mean over
-    ``window`` s (a bundle's whirling tips make it swing from frame to frame)."""
+    ``window`` s (a bundle's whirling tips make it swing from frame to frame); each frame's
+    interval mean where the run recorded it (flux_mean, frame_flux), else its instant."""
     for ds in datasets:
         frames = max(1, round(window / float(ds.time[1] - ds.time[0])))
-        line = ax.plot(ds.time, ds.flux, lw=0.5, alpha=0.4)[0]
-        mean = ds.flux.rolling(time=frames, center=True).mean()
+        flux = ds.flux.copy(data=frame_flux(ds))
+        line = ax.plot(ds.time, flux, lw=0.5, alpha=0.4)[0]
+        mean = flux.rolling(time=frames, center=True).mean()
         n = ds.sizes["flagellum"]
         ax.plot(ds.time, mean, color=line.get_color(), label=f"{n} flagell{'a' if n > 1 else 'um'}")
     ax.set(xlabel="time (s)", ylabel="flux (um^3/s)", title="Fig. 9a")
