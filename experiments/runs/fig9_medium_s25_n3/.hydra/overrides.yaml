@@ -1,0 +1,7 @@
+- experiment=fig8
+- scene.n=3
+- resolution=medium
+- output.flux.radii=[0.5,2,3,5]
+- output.flush_every=1
+- output.progress=false
+- resume=true
