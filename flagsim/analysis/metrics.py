@@ -191,7 +191,7 @@ def frame_flux(ds: xr.Dataset) -> np.ndarray:
     """Each frame's flux (um^3/s) for means over frames: its interval's mean (flux_mean)
     where the run recorded one, else the frame's instant (runs from before flux_mean, and
     their frames before a resume).  Instants half a motor turn apart see two phases of a
-    bundle's turn only: docs/accuracy.md, "frames are a stroboscope"."""
+    bundle's turn only: docs/accuracy.md, "Where the bundle's flux gap sits"."""
     flux = ds.flux.values
     if "flux_mean" not in ds:
         return flux
