@@ -149,18 +149,18 @@ hydra:
   runtime:
     version: 1.3.8
     version_base: '1.3'
-    cwd: /work/runs25b
+    cwd: /work/runs26
     config_sources:
     - path: hydra.conf
       schema: pkg
       provider: hydra
-    - path: /work/runs25b/conf
+    - path: /work/runs26/conf
       schema: file
       provider: main
     - path: ''
       schema: structured
       provider: schema
-    output_dir: /work/runs25b/results/fig9_medium_s25_n3
+    output_dir: /work/runs26/results/fig9_medium_s25_n3
     choices:
       experiment: fig8
       solver: implicit
