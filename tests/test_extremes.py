@@ -403,48 +403,39 @@ def test_a_rejected_substeps_shortening_is_brief_and_a_modes_is_held():
     assert stepper.h == dt
 
 
-def test_a_bundle_substep_that_pushes_new_points_deep_into_contact_is_rejected():
+def test_a_bundles_new_stretch_of_contact_no_longer_overshoots():
     """Fig. 12's bundle at the paper's physics (point motor), from its state at 1.335 s:
-    there one 5 us substep brought a new stretch of two flagella together, 121 new point
-    pairs within D_m and down to 80 % inside it, which stopped the run on the guard (shear
-    + stretch half the elastic energy).  The contacts taken apart from the rod operator do
-    not prevent it (a pair that first comes within D_m during a substep is explicit in it):
-    with the overlap check off (and the strain-jump check, which catches it too) it happens
-    again; with it (the default) that substep is rejected and retried shorter, and no pair
-    of points of two flagella comes closer than 0.9 D_m."""
+    there one 5 us substep (the 27th step) brought a new stretch of two flagella together,
+    121 new point pairs within D_m and down to 80 % inside it, which stopped the run on the
+    guard (shear + stretch half the elastic energy); the overlap check rejected that
+    substep.  A third of that stretch's deepest pairs (33 of 95) lay across two clusters,
+    each point alone with its own cluster's mobility.  With a contact's columns reaching the
+    clusters near it (one term a pair, its true relative mobility) the same steps with the
+    overlap and strain-jump checks both off reject nothing and keep every pair of points of
+    two flagella outside 0.99 D_m.  (The checks themselves:
+    `test_a_substep_that_pushes_new_points_deep_into_contact_is_rejected`,
+    `test_a_substep_that_brings_many_shallow_new_contacts_is_rejected`.)"""
     from flagsim.dynamics.implicit import LinearlyImplicit
     from flagsim.dynamics.rhs import State
     from flagsim.kernels.contact import close_pairs
 
     data, cfg, model, memory = _stored_run_state("fig12_new_contact_overshoot")
     sc, dt = model.scene, cfg.solver.dt
-    closest = {}
-    for overlap in (1.0, LinearlyImplicit().max_overlap):  # 1: no depth is too deep
-        stepper = LinearlyImplicit(  # the strain-jump check, which also catches it, off
-            block=cfg.solver.block,
-            merge=cfg.solver.merge,
-            max_overlap=overlap,
-            max_strain_jump=np.inf,
-        )
-        stepper.recall(memory)
-        state, t, rejected = (
-            State(data["X"], data["D"], np.zeros((0, 3))),
-            float(data["t"]),
-            stepper.rejected,
-        )
-        closest[overlap] = sc.contact.distance
-        for _ in range(32):  # the overshoot comes with the 27th step (1.335135 s)
-            state = stepper(model, state, t, dt)
-            t += dt
-            pairs = close_pairs(state.X, sc.owner, sc.contact.distance)
-            d = np.linalg.norm(state.X[pairs[:, 0]] - state.X[pairs[:, 1]], axis=1)
-            closest[overlap] = min(closest[overlap], d.min(initial=np.inf))
-            if closest[overlap] < 0.85 * sc.contact.distance:
-                break  # what follows an overshoot is not this test's
-        if overlap < 1:
-            assert stepper.rejected > rejected
-    assert closest[1.0] < 0.85 * sc.contact.distance  # the overshoot, as in the run
-    assert closest[LinearlyImplicit().max_overlap] >= 0.9 * sc.contact.distance
+    stepper = LinearlyImplicit(
+        block=cfg.solver.block, merge=cfg.solver.merge, max_overlap=1.0, max_strain_jump=np.inf
+    )
+    stepper.recall(memory)
+    state, t = State(data["X"], data["D"], np.zeros((0, 3))), float(data["t"])
+    closest = sc.contact.distance
+    for _ in range(32):
+        state = stepper(model, state, t, dt)
+        t += dt
+        pairs = close_pairs(state.X, sc.owner, sc.contact.distance)
+        d = np.linalg.norm(state.X[pairs[:, 0]] - state.X[pairs[:, 1]], axis=1)
+        closest = min(closest, d.min(initial=np.inf))
+    assert stepper.rejected == int(memory["rejected"])
+    assert model.contact_pairs > 100
+    assert closest > 0.99 * sc.contact.distance
 
 
 def test_a_substep_that_pushes_new_points_deep_into_contact_is_rejected():

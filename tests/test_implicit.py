@@ -368,10 +368,10 @@ def test_contacts_on_the_turned_rod_operator_solve_the_matrix_with_their_stiffne
     then every triad turned by 0.3 rad about its own director d3 (as a spinning rod's
     between refreshes): the substep's operator is the factored rod operator turned with the
     triads, R B R^T, plus the contacts' normal stiffness along their lab-frame lines of
-    centres, h R M_c R^T sum_t k_t v_t v_t^T (one term +e, -e for a pair within a cluster,
-    each point alone across clusters, none on a motor node), built here densely from the
-    pair mobility and solved directly.  Clusters of one block put every pair across two,
-    of four blocks within one."""
+    centres, h R M_n R^T sum_t k_t v_t v_t^T (one term +e, -e for a pair, none on a motor
+    node; M_n: a load on a node moves the nodes of its own cluster and of the clusters near
+    it), built here densely from the pair mobility and solved directly.  Clusters of one
+    block put every pair across two, of four blocks within one."""
     model = _model({**SHORT, "scene": {"layout": "parallel", "separation": 0.3}})
     sc, state, h = model.scene, model.initial_state(), 2e-5
     X = state.X.copy()
@@ -400,18 +400,20 @@ def test_contacts_on_the_turned_rod_operator_solve_the_matrix_with_their_stiffne
     B = _as_sparse(blocks, offset, coupling, members, cstart).toarray()
     M = np.zeros((6 * n, 6 * n))
     P = np.empty((6, 6))
-    for i in range(n):
-        for k in np.flatnonzero(cluster == cluster[i]):
+    near = stepper._near  # (node, cluster): a load on the node moves that cluster's nodes
+    assert near[pairs[:, 0], cluster[pairs[:, 1]]].all()  # the pairs across clusters too
+    for k in range(n):
+        for i in np.flatnonzero(near[k, cluster]):
             pair_mobility(*(X[i] - X[k]), sc.eps, sc.fluid.viscosity, P)
             M[6 * i : 6 * i + 6, 6 * k : 6 * k + 6] = P
-        M[6 * i + np.arange(3), 6 * i + np.arange(3)] += stepper._slip[i]
+        M[6 * k + np.arange(3), 6 * k + np.arange(3)] += stepper._slip[k]
     held = stepper._held
     M[np.repeat(held, 6)] = 0.0
     K = np.zeros((6 * n, 6 * n))
-    for (i, j), one in zip(pairs, same, strict=True):
+    for i, j in pairs:
         e = (X[i] - X[j]) / np.linalg.norm(X[i] - X[j])
         k = sc.contact.stiffness * 0.5 * (sc.ds_node[i] + sc.ds_node[j]) / sc.contact.distance
-        parts = [(i, e), (j, -e)] if one and not (held[i] or held[j]) else None
+        parts = [(i, e), (j, -e)] if not (held[i] or held[j]) else None
         for terms in [parts] if parts else [[(i, e)], [(j, e)]]:
             v = np.zeros(6 * n)
             for node, d in terms:
@@ -575,7 +577,7 @@ def test_the_cluster_factorization_solves_the_implicit_matrix_exactly():
     blocks factored dense and the elastic coupling between clusters by Woodbury give the
     sparse direct solution of A x = b, in float64 to round-off, in float32 to its digits,
     for one right-hand side (LAPACK on the big clusters, Numba on the rest), for several at
-    once, and for several on one cluster's unknowns alone (solved in that cluster, then
+    once, and for several on two clusters' unknowns alone (solved in those clusters, then
     coupled to the rest)."""
     from scipy.sparse.linalg import splu
 
@@ -603,13 +605,13 @@ def test_the_cluster_factorization_solves_the_implicit_matrix_exactly():
         scale = np.abs(expected).max()
         assert np.abs(lu.solve(b) - expected).max() < rtol * scale
         assert np.abs(lu.solve(b[:, 1]) - expected[:, 1]).max() < rtol * scale
-        # a right-hand side on one cluster only (a contact basis' columns): that cluster alone
-        mine = (6 * members[cstart[1] : cstart[2], None] + np.arange(6)).ravel()
+        # a right-hand side on two clusters only (a contact basis' columns): those alone
+        mine = (6 * members[cstart[1] : cstart[3], None] + np.arange(6)).ravel()
         local = np.zeros_like(b)
         local[mine] = b[mine]
         want = exact.solve(local)
         assert np.abs(want[np.setdiff1d(np.arange(b.shape[0]), mine)]).max() > 0  # coupled
-        got = lu.solve_within(1, local)
+        got = lu.solve_within([1, 2], local)
         assert np.abs(got - want).max() < rtol * np.abs(want).max()
 
 
@@ -739,6 +741,38 @@ def test_a_checkpoint_keeps_the_shortened_substep_so_a_resume_repeats_the_run(tm
         a, b = whole(model, a, i * dt, dt), resumed(model, b, i * dt, dt)
     assert resumed.h == whole.h
     np.testing.assert_array_equal(a.X, b.X)
+
+
+def test_a_contact_pair_across_two_clusters_moves_with_its_true_mobility():
+    """Fig. 8's four flagella bundled at the paper's physics (0.70625 s of the archived run
+    fig8_paper_s23, 5 us steps): clusters capped at 16 blocks leave a few contact pairs
+    across two clusters (flagellum 0 at s = 1.86 um against flagellum 3 at s = 1.92 um).
+    While such a pair was two terms, each point alone with its own cluster's mobility (their
+    cross mobility, nearly their own at 0.08 um < eps, left explicit), it held a mode of the
+    step map past -1: the largest node speed of the rates grew 182 -> 4190 um/s over 32
+    steps, alternating between the two flagella, then burst to 2.8e4 um/s, six rejected
+    substeps and halvings down to dt / 64 (at the default step such bursts made the
+    bundle's flux ~14 % too high, docs/accuracy.md).  A contact's columns now reach the
+    clusters near its node, so the pair is one term with its true relative mobility: 40
+    steps, no remedy, the speeds a bundle's."""
+    from .test_extremes import _stored_run_state
+
+    data, cfg, model, memory = _stored_run_state("fig8_paper_burst", "motor.body_radius=1")
+    dt = cfg.solver.dt
+    stepper = LinearlyImplicit(block=cfg.solver.block, merge=cfg.solver.merge)
+    stepper.recall(memory)
+    state, t = State(data["X"], data["D"], np.zeros((0, 3))), float(data["t"])
+    speeds = []
+    for _ in range(40):
+        state = stepper(model, state, t, dt)
+        t += dt
+        speeds.append(np.sqrt((model.rates(state, t)[0] ** 2).sum(axis=1)).max())
+    cluster = stepper._cluster_of[2]  # of the one factorization, at the start
+    assert stepper.factorizations == int(memory["factorizations"]) + 1
+    assert (cluster[stepper._pairs[:, 0]] != cluster[stepper._pairs[:, 1]]).any()
+    assert stepper.rejected == int(memory["rejected"])
+    assert (stepper.remedies == memory["remedies"]).all()
+    assert max(speeds) < 300  # um/s; 182 at the start
 
 
 def test_through_a_tight_bundle_the_default_stepper_converges_as_the_step_shrinks():

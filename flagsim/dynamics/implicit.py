@@ -24,7 +24,9 @@ refreshed early when the substep changes or a triad has turned by ``max_stale_tu
 schedule comes first).  The contacts are not in the factorization: their normal stiffness
 is taken at every substep, along its lab-frame line of centres, by low-rank (Woodbury)
 terms on the co-rotated rod operator (:class:`ContactBasis`), so the operator does not go
-stale in a bundle either (docs/accuracy.md, "A bundle's loads between refreshes").
+stale in a bundle either (docs/accuracy.md, "A bundle's loads between refreshes"); a
+contact's force moves the nodes of every cluster near it, so a pair that the cap on a
+cluster's size splits between two still moves with its true relative mobility.
 
 Motor nodes' rows are the identity with their prescribed increment on the right, so the
 motor turns exactly and its neighbours respond to it implicitly; the triads turn by the
@@ -235,12 +237,13 @@ class ClusterLU:
             self._lapack(q, b2, y)
         return self._coupled(y).reshape(b.shape)
 
-    def solve_within(self, q: int, b: np.ndarray) -> np.ndarray:
-        """A^-1 b for b (6N, k) zero outside cluster q's unknowns, float64: B_q alone solved,
-        its k columns at once by LAPACK (a bundle's contact basis, up to hundreds of
-        columns in one cluster: BLAS-3 triangular solves)."""
+    def solve_within(self, clusters: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """A^-1 b for b (6N, k) zero outside the unknowns of ``clusters``, float64: those
+        B_q alone solved, the k columns at once by LAPACK (a bundle's contact basis, up to
+        hundreds of columns on a few clusters: BLAS-3 triangular solves)."""
         y = np.zeros(b.shape)
-        self._lapack(q, b, y)
+        for q in clusters:
+            self._lapack(q, b, y)
         return self._coupled(y)
 
     def _lapack(self, q: int, b: np.ndarray, y: np.ndarray) -> None:
@@ -265,10 +268,12 @@ class ContactBasis:
     """The contacts' normal stiffness on a factored rod operator B (no contacts in it), by
     the Woodbury identity in the basis of the translational dofs of the nodes they touch.
 
-    A contact term t is a force along d_t on at most two nodes (a pair within one cluster:
-    +e, -e; else each point alone, e), of stiffness k_t, so A = B + h M_c P^T K P with P the
-    basis dofs and K = sum_t k_t a_t a_t^T (a_t: d_t in the basis).  With Y = B^-1 h M_c P^T,
-    one column per basis dof (:meth:`add`, solved once, when a node first touches), A^-1 b =
+    A contact term t is a force along d_t on at most two nodes (a pair: +e, -e; a point whose
+    partner is a motor node alone: e), of stiffness k_t, so A = B + h M_n P^T K P with P the
+    basis dofs, K = sum_t k_t a_t a_t^T (a_t: d_t in the basis) and M_n the mobility from a
+    basis node to the nodes of its own cluster and of the clusters near it (those holding a
+    node of another flagellum within the clusters' reach).  With Y = B^-1 h M_n P^T, one
+    column per basis dof (:meth:`add`, solved once, when a node first touches), A^-1 b =
     y - Y_a (I + K S)^-1 K y_a, y = B^-1 b, S = P Y, over the basis nodes the terms touch
     now: K is rebuilt every substep, in each node's frame of the factorization, so the
     contacts stay along the lab-frame line of centres while the operator turns with the
@@ -467,6 +472,7 @@ class LinearlyImplicit:
         self._h_factored = h
         self._D_factored = state.D.copy()
         self._cluster_of = (members, cstart, cluster)
+        self._near = _near_clusters(sc, state.X, cluster, cstart.size - 1, self.reach * sc.eps)
         self._basis = ContactBasis(sc.n_nodes, model.precision)
         self._basis_start = -1  # nodes in the basis with its first contacts
         self._pairs = model.pairs.copy()  # every contact pair since the factorization
@@ -502,18 +508,24 @@ class LinearlyImplicit:
         which resists approach (the transverse part, the force turning with the pair, is
         positive and stays explicit).
 
-        A pair within one cluster is one term (e at i, -e at j), so its relative motion is
-        implicit exactly; across clusters each point alone (e on each), whose rate for the
-        pair's relative motion is above the true one (the two points' mobilities nearly
-        cancel in it; docs/stability.md), and so stable.  Motor nodes, whose rows are their
-        prescribed motion, take none.  A pair that has left D_m since the factorization
-        keeps a term that fades to nothing at ``contact_hold`` x D_m: a pair at the edge of
-        D_m, in and out from substep to substep, switched its term on and off with it, and
-        the operator flickering so grew a zigzag beside Fig. 8's first contact at quick
-        (0.2054 s) until a substep was rejected.  The fade is short because stiffness where
-        there is no force is a wrong Jacobian, and in a bundle, where many pairs sit just
-        outside D_m, it shows: faded to 1.01 D_m the nodes of Fig. 10's bundled pair ended
-        5x further from a converged Euler's (docs/accuracy.md)."""
+        A pair is one term (e at i, -e at j) with the mobility of the clusters near its
+        nodes (ContactBasis), so its relative motion is implicit with its true mobility even
+        where the cap on a cluster's size splits the pair between two clusters.  Taken there
+        as two terms, each point alone with its own cluster's mobility (their cross
+        mobility, nearly their own at D_m < eps, left explicit), such a pair held a mode of
+        the step map past -1 in Fig. 8's bundle at the paper's physics (0.706 s): the
+        largest node speed of the rates grew 20-fold over 32 steps of 5 us, alternating
+        between the two flagella, then burst (2.8e4 um/s; tests/test_implicit.py), and at
+        the default step such bursts made the bundle's flux ~14 % too high
+        (docs/accuracy.md).  Motor nodes, whose rows are their prescribed motion, take none.
+        A pair that has left D_m since the factorization keeps a term that fades to nothing
+        at ``contact_hold`` x D_m: a pair at the edge of D_m, in and out from substep to
+        substep, switched its term on and off with it, and the operator flickering so grew a
+        zigzag beside Fig. 8's first contact at quick (0.2054 s) until a substep was
+        rejected.  The fade is short because stiffness where there is no force is a wrong
+        Jacobian, and in a bundle, where many pairs sit just outside D_m, it shows: faded to
+        1.01 D_m the nodes of Fig. 10's bundled pair ended 5x further from a converged
+        Euler's (docs/accuracy.md)."""
         sc = model.scene
         dm = sc.contact.distance
         if self._pairs.shape[0]:
@@ -530,7 +542,7 @@ class LinearlyImplicit:
         fade = np.clip((self.contact_hold - d / dm) / (self.contact_hold - 1.0), 0.0, 1.0)
         k = sc.contact.stiffness * 0.5 * (sc.ds_node[i] + sc.ds_node[j]) / dm * fade
         hi, hj = self._held[i], self._held[j]
-        pair = (cluster[i] == cluster[j]) & ~hi & ~hj
+        pair = self._near[i, cluster[j]] & self._near[j, cluster[i]] & ~hi & ~hj
         alone_i, alone_j = ~pair & ~hi, ~pair & ~hj
         none, zero = np.full(i.size, -1), np.zeros_like(e)
         kinds = (
@@ -543,16 +555,21 @@ class LinearlyImplicit:
         return nodes, dirs, np.concatenate([k[w] for *_, w in kinds])
 
     def _basis_columns(self, model: Model, new: np.ndarray) -> np.ndarray:
-        """h (M_c + slip) e_a at the factorization's positions for each of the three axes a
-        of each node of ``new`` (6N, 3 new.size), the right-hand sides of ContactBasis.add."""
+        """h (M_n + slip) e_a at the factorization's positions for each of the three axes a
+        of each node of ``new`` (6N, 3 new.size), M_n reaching the clusters near the node:
+        the right-hand sides of ContactBasis.add."""
         sc = model.scene
-        members, cstart, cluster = self._cluster_of
+        members, cstart, _ = self._cluster_of
         nodes = np.stack([np.repeat(new, 3), np.full(3 * new.size, -1)], 1)
+        reached = [np.flatnonzero(row) for row in self._near[new]]
+        near = np.full((3 * new.size, max(map(len, reached))), -1, dtype=np.int64)
+        for r, c in enumerate(reached):
+            near[3 * r : 3 * r + 3, : c.size] = c
         dirs = np.zeros((3 * new.size, 2, 3))
         dirs[:, 0] = np.tile(np.eye(3), (new.size, 1))
         U = np.zeros((6 * sc.n_nodes, 3 * new.size))
         contact_columns(
-            self._X_factored, members, cstart, cluster, self._held, self._slip, nodes, dirs,
+            self._X_factored, members, cstart, near, self._held, self._slip, nodes, dirs,
             np.full(3 * new.size, self._h_factored), self._source_factored, sc.fluid.viscosity, U,
         )  # fmt: skip
         return U
@@ -584,9 +601,12 @@ class LinearlyImplicit:
             new = self._basis.missing(nodes)
         if new.size:
             cluster = self._cluster_of[2]
-            for q in np.unique(cluster[new]):  # a node's columns start in its own cluster
+            for q in np.unique(cluster[new]):  # a node's columns reach the clusters near it
                 mine = new[cluster[new] == q]
-                self._basis.add(mine, self._lu.solve_within(q, self._basis_columns(model, mine)))
+                reached = np.flatnonzero(self._near[mine].any(axis=0))
+                self._basis.add(
+                    mine, self._lu.solve_within(reached, self._basis_columns(model, mine))
+                )
             if self._basis_start < 0:  # the first contacts after a refresh
                 self._basis_start = self._basis.size
         D, ref = state.D, self._D_factored
@@ -851,6 +871,20 @@ class LinearlyImplicit:
         elif self._mode_held_for >= self.hold:
             self.h = self._mode_h = 2 * self.h
             self._held_for = self._mode_held_for = 0
+
+
+def _near_clusters(
+    sc: Scene, X: np.ndarray, cluster: np.ndarray, n_clusters: int, reach: float
+) -> np.ndarray:
+    """(N, n_clusters) bool: the clusters that hold the node or a node of another flagellum
+    within ``reach`` (um) of it: those a contact on the node moves (ContactBasis columns)."""
+    near = np.zeros((sc.n_nodes, n_clusters), dtype=bool)
+    near[np.arange(sc.n_nodes), cluster] = True
+    pairs = close_pairs(X, sc.owner, reach)
+    if pairs.shape[0]:
+        near[pairs[:, 0], cluster[pairs[:, 1]]] = True
+        near[pairs[:, 1], cluster[pairs[:, 0]]] = True
+    return near
 
 
 def _where_strained(sc: Scene, state: State, sigma: np.ndarray) -> str:

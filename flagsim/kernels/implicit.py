@@ -178,29 +178,31 @@ def _add_columns(M, size, pk, blk, h, col):  # pragma: no cover - compiled
 
 @nb.njit(**_JIT)
 def contact_columns(
-    X, members, cstart, cluster, held, slip, nodes, dirs, hk, src, mu, U
+    X, members, cstart, near, held, slip, nodes, dirs, hk, src, mu, U
 ):  # pragma: no cover - compiled
-    """U[:, q] += hk[q] (M_c + slip) w_q for contact terms q: w_q the unit forces dirs[q, p]
-    (3,) on nodes[q, p] (p = 0, 1; -1 for none), M_c the mobility within each node's
-    cluster (members[cstart[c]:cstart[c + 1]]; ``src`` as :func:`source_mobility`), rows of
-    ``held`` nodes left zero."""
+    """U[:, q] += hk[q] (M_near + slip) w_q for contact terms q: w_q the unit forces dirs[q, p]
+    (3,) on nodes[q, p] (p = 0, 1; -1 for none), M_near the mobility to the nodes of the
+    clusters near[q] (-1 for none; cluster c is members[cstart[c]:cstart[c + 1]]; ``src``
+    as :func:`source_mobility`), rows of ``held`` nodes left zero."""
     P = np.empty((6, 6))
     for q in range(nodes.shape[0]):
         for p in range(2):
             k = nodes[q, p]
             if k < 0:
                 continue
-            c = cluster[k]
-            for m in range(cstart[c], cstart[c + 1]):
-                a = members[m]
-                if held[a]:
+            for c in near[q]:
+                if c < 0:
                     continue
-                source_mobility(X[a, 0], X[a, 1], X[a, 2], k, src, mu, P)
-                for r in range(6):
-                    acc = 0.0
-                    for s in range(3):
-                        acc += P[r, s] * dirs[q, p, s]
-                    U[6 * a + r, q] += hk[q] * acc
+                for m in range(cstart[c], cstart[c + 1]):
+                    a = members[m]
+                    if held[a]:
+                        continue
+                    source_mobility(X[a, 0], X[a, 1], X[a, 2], k, src, mu, P)
+                    for r in range(6):
+                        acc = 0.0
+                        for s in range(3):
+                            acc += P[r, s] * dirs[q, p, s]
+                        U[6 * a + r, q] += hk[q] * acc
             for s in range(3):
                 U[6 * k + s, q] += hk[q] * slip[k] * dirs[q, p, s]
 
