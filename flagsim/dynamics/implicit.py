@@ -637,24 +637,25 @@ class LinearlyImplicit:
         return move <= self.max_move and turn <= self.max_turn
 
     def _strained(self, model: Model, new: State) -> tuple[bool, float, float]:
-        """Whether the substep to ``new`` raised the largest shear/stretch strain by more than
-        ``max_strain_jump`` where that is no smooth rise (the watch sees the point velocities
-        zigzag, growing, two substeps in a row, or the last substep lowered it), and that
-        strain before and after.  Two modes of the step map outrun the watch's eight zigzags.  One
-        doubles a substep: Fig. 10's pair at quick (120 nm hook at a/40, 0.425 s), a
-        contact pair split between two clusters (only each point's own block implicit, so
-        their relative motion half explicit), grew its largest move a substep 0.0015 ->
-        0.077 um in nine substeps and its strain at the contact 0.02, 0.037, 0.086, 0.12,
-        0.27 in the last four, which stopped the sweep's job on the guard.  The other
-        oscillates over ~6 substeps, so the velocities never zigzag: a 10.5 um flagellum on
-        a point motor at eps = 5.5 ds (fig4a's corner), whose hook the paper's Euler step
-        shears smoothly to 0.116 by 12 ms, left that track at 5e-6 s from 2.5 ms, its
-        strain swinging +-1e-4, then +0.012 after -0.010 at 2.78 ms, to 0.22 against
-        Euler's 0.037 at 3 ms and erratic after (docs/modelling.md, "A hook sheared by its
-        own motor").  Such a substep is rejected at its first jump, and the remedy grows
-        the clusters or halves the substep.  Physical strains change by ~1e-4 a substep, by
-        < 5e-3 in Fig. 8's tight bundle at the paper's physics, and by up to 0.03 a
-        substep, rising smoothly, as a coarse rod relaxes from far out of equilibrium
+        """Whether the substep to ``new`` raised the largest shear/stretch strain by more
+        than ``max_strain_jump`` where that is no smooth rise (the watch sees the point
+        velocities zigzag, growing, two substeps in a row, or the last substep lowered it),
+        and that strain before and after.  Two modes of the step map outrun the watch's eight
+        zigzags.  One doubles a substep: Fig. 10's pair at quick (120 nm hook at a/40,
+        0.425 s), a contact pair split between two clusters (then each point's own block alone
+        implicit, their relative motion half explicit; now one term,
+        :meth:`_contact_terms`), grew its largest move a substep 0.0015 -> 0.077 um in nine
+        substeps and its strain at the contact 0.02, 0.037, 0.086, 0.12, 0.27 in the last
+        four, which stopped the sweep's job on the guard.  The other oscillates over ~6
+        substeps, so the velocities never zigzag: a 10.5 um flagellum on a point motor at
+        eps = 5.5 ds (fig4a's corner), whose hook the paper's Euler step shears smoothly to
+        0.116 by 12 ms, left that track at 5e-6 s from 2.5 ms, its strain swinging +-1e-4,
+        then +0.012 after -0.010 at 2.78 ms, to 0.22 against Euler's 0.037 at 3 ms and
+        erratic after (docs/modelling.md, "A hook sheared by its own motor").  Such a substep
+        is rejected at its first jump, and the remedy grows the clusters or halves the
+        substep.  Physical strains change by ~1e-4 a substep, by < 5e-3 in Fig. 8's tight
+        bundle at the paper's physics, and by up to 0.03 a substep, rising smoothly, as a
+        coarse rod relaxes from far out of equilibrium
         (`test_the_implicit_step_converges_at_first_order`): not a failed substep."""
         sc = model.scene
         omega, sigma = np.empty_like(model.omega), np.empty_like(model.sigma)
