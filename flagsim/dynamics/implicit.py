@@ -269,16 +269,16 @@ class ContactBasis:
     the Woodbury identity in the basis of the translational dofs of the nodes they touch.
 
     A contact term t is a force along d_t on at most two nodes (a pair: +e, -e; a point whose
-    partner is a motor node alone: e), of stiffness k_t, so A = B + h M_n P^T K P with P the
-    basis dofs, K = sum_t k_t a_t a_t^T (a_t: d_t in the basis) and M_n the mobility from a
-    basis node to the nodes of its own cluster and of the clusters near it (those holding a
-    node of another flagellum within the clusters' reach).  With Y = B^-1 h M_n P^T, one
-    column per basis dof (:meth:`add`, solved once, when a node first touches), A^-1 b =
-    y - Y_a (I + K S)^-1 K y_a, y = B^-1 b, S = P Y, over the basis nodes the terms touch
-    now: K is rebuilt every substep, in each node's frame of the factorization, so the
-    contacts stay along the lab-frame line of centres while the operator turns with the
-    rods (:meth:`LinearlyImplicit._apply_inverse`).  Y is kept in ``precision``, the
-    factors' (float32 at both presets: Y is as exact as the factors that solved it)."""
+    partner is a motor node or out of its reach, alone: e), of stiffness k_t, so A = B + h M_n
+    P^T K P with P the basis dofs, K = sum_t k_t a_t a_t^T (a_t: d_t in the basis) and M_n the
+    mobility from a basis node to the nodes of its own cluster and of the clusters near it
+    (those holding a node of another flagellum within the clusters' reach).  With Y = B^-1 h
+    M_n P^T, one column per basis dof (:meth:`add`, solved once, when a node first touches),
+    A^-1 b = y - Y_a (I + K S)^-1 K y_a, y = B^-1 b, S = P Y, over the basis nodes the terms
+    touch now: K is rebuilt every substep, in each node's frame of the factorization, so the
+    contacts stay along the lab-frame line of centres while the operator turns with the rods
+    (:meth:`LinearlyImplicit._apply_inverse`).  Y is kept in ``precision``, the factors'
+    (float32 at both presets: Y is as exact as the factors that solved it)."""
 
     def __init__(self, n_nodes: int, precision: np.dtype | str = "float64"):
         self.size = 0
@@ -516,7 +516,7 @@ class LinearlyImplicit:
         the step map past -1 in Fig. 8's bundle at the paper's physics (0.706 s): the
         largest node speed of the rates grew 20-fold over 32 steps of 5 us, alternating
         between the two flagella, then burst (2.8e4 um/s; tests/test_implicit.py), and at
-        the default step such bursts made the bundle's flux ~14 % too high
+        the default step such bursts made the bundle's flux 14-25 % too high
         (docs/accuracy.md).  Motor nodes, whose rows are their prescribed motion, take none.
         A pair that has left D_m since the factorization keeps a term that fades to nothing
         at ``contact_hold`` x D_m: a pair at the edge of D_m, in and out from substep to
