@@ -1,0 +1,5 @@
+- experiment=fig12
+- t_end=1.6
+- output.flush_every=1
+- output.progress=false
+- resume=true
