@@ -146,18 +146,18 @@ hydra:
   runtime:
     version: 1.3.8
     version_base: '1.3'
-    cwd: /work/runs26b
+    cwd: /work/runs27
     config_sources:
     - path: hydra.conf
       schema: pkg
       provider: hydra
-    - path: /work/runs26b/conf
+    - path: /work/runs27/conf
       schema: file
       provider: main
     - path: ''
       schema: structured
       provider: schema
-    output_dir: /work/runs26b/results/fig12_paper_s26
+    output_dir: /work/runs27/results/fig12_paper_s26
     choices:
       experiment: fig12
       solver: implicit
