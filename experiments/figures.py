@@ -29,6 +29,11 @@ def _open(path):
     return xr.open_dataset(path, engine="h5netcdf")
 
 
+def _names(paths):
+    """Each result's job directory name, the label that tells runs apart."""
+    return [p.resolve().parent.name for p in paths]
+
+
 def fig4a(table: pd.DataFrame, ax):
     for L, rows in table.groupby("flagellum.filament.length"):
         rows = rows.sort_values("discretization.eps_over_ds")
@@ -142,17 +147,19 @@ def fig6(ds, ax):
     ax2.legend(loc="upper right")
 
 
-def fig9(datasets, ax, window: float = 0.05):
+def fig9(datasets, ax, names, window: float = 0.05):
     """Flux over time per run, thin frame by frame and bold as a running mean over
     ``window`` s (a bundle's whirling tips make it swing from frame to frame); each frame's
-    interval mean where the run recorded it (flux_mean, frame_flux), else its instant."""
-    for ds in datasets:
+    interval mean where the run recorded it (flux_mean, frame_flux), else its instant.
+    Each curve is labelled with its flagellum count and its run's name."""
+    for ds, name in zip(datasets, names, strict=True):
         frames = max(1, round(window / float(ds.time[1] - ds.time[0])))
         flux = ds.flux.copy(data=frame_flux(ds))
         line = ax.plot(ds.time, flux, lw=0.5, alpha=0.4)[0]
         mean = flux.rolling(time=frames, center=True).mean()
         n = ds.sizes["flagellum"]
-        ax.plot(ds.time, mean, color=line.get_color(), label=f"{n} flagell{'a' if n > 1 else 'um'}")
+        label = f"{n} flagell{'a' if n > 1 else 'um'} ({name})"
+        ax.plot(ds.time, mean, color=line.get_color(), label=label)
     ax.set(xlabel="time (s)", ylabel="flux (um^3/s)", title="Fig. 9a")
     ax.legend()
 
@@ -208,10 +215,10 @@ def main(argv=None):
         snapshots(ds, fig, np.linspace(0, float(ds.time[-1]), 4))
     elif a.figure == "fig9":
         fig, ax = plt.subplots(figsize=(6, 4.5))
-        fig9([_open(i) for i in a.inputs], ax)
+        fig9([_open(i) for i in a.inputs], ax, _names(a.inputs))
     else:
         fig, axes = plt.subplots(1, len(a.inputs), figsize=(6 * len(a.inputs), 4.5))
-        fig14([_open(i) for i in a.inputs], axes, [i.resolve().parent.name for i in a.inputs])
+        fig14([_open(i) for i in a.inputs], axes, _names(a.inputs))
     fig.tight_layout()
     fig.savefig(out, dpi=110)
     print(f"wrote {out}")

@@ -146,18 +146,18 @@ hydra:
   runtime:
     version: 1.3.8
     version_base: '1.3'
-    cwd: /work/runs27
+    cwd: /work/runs28
     config_sources:
     - path: hydra.conf
       schema: pkg
       provider: hydra
-    - path: /work/runs27/conf
+    - path: /work/runs28/conf
       schema: file
       provider: main
     - path: ''
       schema: structured
       provider: schema
-    output_dir: /work/runs27/results/fig12_paper_s26
+    output_dir: /work/runs28/results/fig12_paper_s26
     choices:
       experiment: fig12
       solver: implicit
