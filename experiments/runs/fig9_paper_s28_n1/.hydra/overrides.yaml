@@ -1,0 +1,6 @@
+- experiment=fig8
+- scene.n=1
+- output.flux.radii=[0.5,2,3,5]
+- output.flush_every=1
+- output.progress=false
+- resume=true
