@@ -3,10 +3,11 @@
     python experiments/figures.py fig5  outputs/.../result.h5          -o fig5.png
     python experiments/figures.py fig4a multirun/.../summary.csv       -o fig4a.png
     python experiments/figures.py fig10 multirun/.../summary.csv
+    python experiments/figures.py fig9b RESULT_N1.h5 RESULT_N2.h5 ...  # each run's last frame
     python experiments/figures.py fig14 RESULT_FIG12.h5 RESULT_FIG13.h5
 
 Sweep figures (4a, 4b, 7, 10, 11) read the table of ``flagsim-collect``; time-series figures
-(5, 6, 8/9, 14) read result files.
+(5, 6, 8, 9, 9b, 14) read result files.
 """
 
 from __future__ import annotations
@@ -181,13 +182,18 @@ def fig14(datasets, axes, names):
         ax.legend()
 
 
-def snapshots(ds, fig, times):
-    for i, t in enumerate(times):
-        ax = fig.add_subplot(1, len(times), i + 1, projection="3d")
-        X = ds.X.sel(time=t, method="nearest").values
-        for f in range(X.shape[0]):
-            ax.plot(*X[f].T)
-        ax.set_title(f"t = {float(ds.time.sel(time=t, method='nearest')):.3g} s")
+def snapshots(fig, panels):
+    """One 3-D panel per (dataset, time, title): every flagellum's centreline then, the
+    panels' x and y on one scale, each centred on its frame, so their widths compare."""
+    frames = [ds.X.sel(time=t, method="nearest") for ds, t, _ in panels]
+    centres = [f.values[..., :2].reshape(-1, 2).mean(axis=0) for f in frames]
+    half = max(np.abs(f.values[..., :2] - c).max() for f, c in zip(frames, centres, strict=True))
+    for i, (frame, centre, (_, _, title)) in enumerate(zip(frames, centres, panels, strict=True)):
+        ax = fig.add_subplot(1, len(panels), i + 1, projection="3d")
+        for f in range(frame.sizes["flagellum"]):
+            ax.plot(*frame.values[f].T)
+        ax.set(xlim=centre[0] + np.array([-half, half]), ylim=centre[1] + np.array([-half, half]))
+        ax.set_title(f"{title}t = {float(frame.time):.3g} s")
         ax.set_box_aspect((1, 1, 2))
 
 
@@ -198,7 +204,7 @@ def main(argv=None):
     p = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    p.add_argument("figure", choices=[*TABLES, "fig5", "fig6", "fig8", "fig9", "fig14"])
+    p.add_argument("figure", choices=[*TABLES, "fig5", "fig6", "fig8", "fig9", "fig9b", "fig14"])
     p.add_argument("inputs", nargs="+", type=Path)
     p.add_argument("-o", "--output", type=Path)
     a = p.parse_args(argv)
@@ -212,7 +218,11 @@ def main(argv=None):
     elif a.figure == "fig8":
         fig = plt.figure(figsize=(12, 4))
         ds = _open(a.inputs[0])
-        snapshots(ds, fig, np.linspace(0, float(ds.time[-1]), 4))
+        snapshots(fig, [(ds, t, "") for t in np.linspace(0, float(ds.time[-1]), 4)])
+    elif a.figure == "fig9b":
+        fig = plt.figure(figsize=(3 * len(a.inputs), 4))
+        runs = [_open(i) for i in a.inputs]
+        snapshots(fig, [(ds, float(ds.time[-1]), f"n = {ds.sizes['flagellum']}, ") for ds in runs])
     elif a.figure == "fig9":
         fig, ax = plt.subplots(figsize=(6, 4.5))
         fig9([_open(i) for i in a.inputs], ax, _names(a.inputs))

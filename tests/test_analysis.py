@@ -85,7 +85,7 @@ def cycle_run(tmp_path_factory):
     return out
 
 
-@pytest.mark.parametrize("figure", ["fig5", "fig6", "fig8", "fig9"])
+@pytest.mark.parametrize("figure", ["fig5", "fig6", "fig8", "fig9", "fig9b"])
 def test_time_series_figures_are_drawn(cycle_run, tmp_path, figure):
     png = tmp_path / f"{figure}.png"
     subprocess.run(
