@@ -1,0 +1,5 @@
+- experiment=fig12
+- resolution=medium
+- output.flush_every=1
+- output.progress=false
+- resume=true
