@@ -1,0 +1,6 @@
+- experiment=fig12
+- resolution=medium
+- t_end=0.695
+- output.flush_every=1
+- output.progress=false
+- resume=true
