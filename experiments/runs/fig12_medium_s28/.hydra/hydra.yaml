@@ -146,18 +146,18 @@ hydra:
   runtime:
     version: 1.3.8
     version_base: '1.3'
-    cwd: /work/runs28
+    cwd: /work/runs29
     config_sources:
     - path: hydra.conf
       schema: pkg
       provider: hydra
-    - path: /work/runs28/conf
+    - path: /work/runs29/conf
       schema: file
       provider: main
     - path: ''
       schema: structured
       provider: schema
-    output_dir: /work/runs28/results/fig12_medium_s28
+    output_dir: /work/runs29/results/fig12_medium_s28
     choices:
       experiment: fig12
       solver: implicit
