@@ -1,16 +1,19 @@
-"""Carry long runs from one machine to the next in the repository.
+"""Keep long runs in the repository, so that the docs' tables can be recomputed and a run
+resumed on another machine.
 
-The paper-physics runs take longer than a working session, and the job directories under
-``results/`` do not outlive the machine they ran on.  ``save`` copies a run's job
+Job directories under ``results/`` live on the machine that ran them.  ``save`` copies a run's job
 directory into ``experiments/runs/NAME/``, small enough to commit: the checkpoint and
 configs as they are (float64: a resumed run repeats the uninterrupted one), the result's
 per-point variables in float32, compressed (their analysis needs 1e-6 um, not 1e-15).
 ``restore`` copies them back to ``results/NAME/``, where the run's command with
 ``resume=true`` continues it (frames appended after a restore are stored in float32 too).
 
-    python experiments/archive.py save results/fig12_paper_s19      # before the session ends
-    python experiments/archive.py restore fig12_paper_s19           # on the next machine
-    python experiments/archive.py list                              # what is archived, how far
+    python experiments/archive.py save results/fig12_paper      # job directory -> runs/fig12_paper
+    python experiments/archive.py restore fig12_paper           # runs/fig12_paper -> results/
+    python experiments/archive.py list                          # what is archived, how far
+
+Name a run by what it holds (``fig12_paper``, ``fig9_medium_n2``, ``fig12_paper_at_0.695``
+for a branch point): ``save`` keeps the job directory's name.
 """
 
 from __future__ import annotations

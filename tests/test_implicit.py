@@ -744,8 +744,8 @@ def test_a_checkpoint_keeps_the_shortened_substep_so_a_resume_repeats_the_run(tm
 
 
 def test_a_contact_pair_across_two_clusters_moves_with_its_true_mobility():
-    """Fig. 8's four flagella bundled at the paper's physics (0.70625 s of the archived run
-    fig8_paper_s23, 5 us steps): clusters capped at 16 blocks leave a few contact pairs
+    """Fig. 8's four flagella bundled at the paper's physics (0.70625 s of a run made before
+    this fix, 5 us steps): clusters capped at 16 blocks leave a few contact pairs
     across two clusters (flagellum 0 at s = 1.86 um against flagellum 3 at s = 1.92 um).
     While such a pair was two terms, each point alone with its own cluster's mobility (their
     cross mobility, nearly their own at 0.08 um < eps, left explicit), it held a mode of the

@@ -1,5 +1,0 @@
-- experiment=fig12
-- t_end=1.6
-- output.progress=false
-- output.flush_every=1
-- resume=true

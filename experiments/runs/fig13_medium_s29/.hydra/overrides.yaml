@@ -1,6 +1,0 @@
-- experiment=fig13
-- resolution=medium
-- branch_from=results/fig12_medium_s28_at_0.695
-- output.flush_every=1
-- output.progress=false
-- resume=true

@@ -1,0 +1,5 @@
+- experiment=fig13
+- branch_from=results/fig12_paper_at_0.695
+- output.flush_every=1
+- output.progress=false
+- resume=true

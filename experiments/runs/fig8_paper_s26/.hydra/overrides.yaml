@@ -1,5 +1,0 @@
-- experiment=fig8
-- output.flux.radii=[0.5,2,3,5]
-- output.flush_every=1
-- output.progress=false
-- resume=true
