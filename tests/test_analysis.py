@@ -10,6 +10,7 @@ import pytest
 import xarray as xr
 
 import flagsim
+from flagsim.analysis import metrics
 from flagsim.analysis.metrics import axis_tilt_deg, summary, suspect_frames
 from flagsim.cli.movie import write_movie
 
@@ -359,3 +360,39 @@ def test_frame_flux_takes_the_interval_means_where_recorded_and_the_instants_bef
     np.testing.assert_array_equal(frame_flux(ds), [1.0, 2.0, 3.0, 4.0])
     ds["flux_mean"] = ("time", [np.nan, np.nan, 2.5, 3.5])
     np.testing.assert_array_equal(frame_flux(ds), [1.0, 2.0, 2.5, 3.5])
+
+
+def three_around_a_centre(t, far):
+    """A fake Fig. 12 result: tips 1 and 2 at (0.4, 0, 0) and (-0.4, 0, 0) from the central
+    tip at the origin (0.8 um from each other), tip 0 ``far(t)`` out along y."""
+    tip = np.zeros((t.size, 4, 3))
+    tip[:, 0, 1] = far(t)
+    tip[:, 1, 0], tip[:, 2, 0] = 0.4, -0.4
+    return xr.Dataset({"tip": (("time", "flagellum", "xyz"), tip)}, coords={"time": t})
+
+
+def test_the_central_tip_measure_sees_a_bundle_the_all_pairs_measure_does_not():
+    t = np.linspace(0, 1, 11)
+    ds = three_around_a_centre(t, lambda t: np.where(t < 0.5, 0.3, 2.0))
+    assert metrics.tips_near(ds).tolist() == (t < 0.5).tolist()  # every tip near tip 4's
+    assert not metrics.all_pairs_near(ds).any()  # tips 1 and 2 are 0.8 um apart
+    assert metrics.all_pairs_near(ds, within=0.9).tolist() == (t < 0.5).tolist()
+
+
+def test_held_from_is_where_a_state_lasts_to_the_end_not_its_first_crossing():
+    t = np.linspace(0, 1, 11)
+    inside = np.array([0, 0, 1, 0, 0, 1, 1, 0, 1, 1, 1], dtype=bool)
+    assert metrics.first_time(t, inside) == pytest.approx(0.2)
+    assert metrics.held_from(t, inside) == pytest.approx(0.8)
+    assert np.isnan(metrics.held_from(t, ~inside))  # not inside at the last frame
+    assert metrics.held_from(t, np.ones(11, bool)) == 0.0
+    assert metrics.first_after(t, inside, 0.3) == pytest.approx(0.5)
+
+
+def test_window_and_at_time_pick_output_times_and_refuse_a_time_not_output():
+    t = np.round(np.arange(0, 1.0001, 0.005), 6)
+    x = np.arange(t.size, dtype=float)
+    assert metrics.window(t, 0.8, 1.0).sum() == 41  # both ends included
+    assert metrics.at_time(t, x, 0.7) == 140
+    with pytest.raises(ValueError, match="no output"):
+        metrics.at_time(t, x, 0.7025)

@@ -1,9 +1,12 @@
 """Scalar summaries of one result (a dataset written by flagsim), for sweep tables.
 
-Thresholds (um) are parameters; the defaults are documented in docs/analysis.md:
+Thresholds (um) are parameters; the defaults are documented in docs/reference/metrics.md:
 ``meet`` = 0.2 um — two flagella *meet* when some points of theirs come this close (the
 bundle's onset, Fig. 10); ``bundle`` = 0.5 um — a bundle is *complete* when every pair of
-free ends is this close (about a helix diameter plus D_m).
+free ends is this close (about a helix diameter plus D_m), or, by the paper's Fig. 14
+measure, when every tip is this close to the central flagellum's (:func:`tips_near`).
+Times are output times: a time a quantity first crosses a threshold is the first frame
+past it, so it is known to the output interval.
 """
 
 from __future__ import annotations
@@ -12,10 +15,11 @@ import itertools
 
 import numpy as np
 import xarray as xr
+from scipy.spatial import cKDTree
 
 from flagsim.kernels.rod import strains
 from flagsim.model.scene import Scene
-from flagsim.simulation.stops import BUNDLE_UM, pair_distances
+from flagsim.simulation.stops import BUNDLE_UM, pair_distances, tips_within
 
 MEET_UM = 0.2
 
@@ -43,15 +47,35 @@ def tips_to(ds: xr.Dataset, f: int) -> tuple[int, np.ndarray]:
     return f, np.linalg.norm(np.delete(tip, f, axis=1) - tip[:, f : f + 1], axis=-1)
 
 
+def all_pairs_near(ds: xr.Dataset, within: float = BUNDLE_UM) -> np.ndarray:
+    """(time,) whether every pair of tips is within ``within`` um: a complete bundle by the
+    all-pairs definition (Figs. 8-10, 13)."""
+    return tips_within(ds.tip.values, within)
+
+
+def tips_near(ds: xr.Dataset, f: int = -1, within: float = BUNDLE_UM) -> np.ndarray:
+    """(time,) whether every other tip is within ``within`` um of flagellum ``f``'s: a
+    complete bundle measured as the paper's Fig. 14 measures it, by the distances to the
+    central flagellum's tip (Figs. 12-14; the central flagellum is the last)."""
+    return np.all(tips_to(ds, f)[1] <= within, axis=1)
+
+
 def closest_approach(ds: xr.Dataset) -> np.ndarray:
     """(time,) smallest distance between points of different flagella (um); inf for one."""
     X = ds.X.values
-    nf = X.shape[1]
     out = np.full(X.shape[0], np.inf)
-    for a, b in itertools.combinations(range(nf), 2):
-        d = np.linalg.norm(X[:, a, :, None] - X[:, b, None, :], axis=-1)
-        out = np.minimum(out, np.nanmin(d, axis=(1, 2)))
+    for k, frame in enumerate(X):
+        points = [_finite(p) for p in frame]
+        trees = [cKDTree(p) if p.size else None for p in points]
+        for a, b in itertools.combinations(range(len(points)), 2):
+            if trees[b] is not None and points[a].size:
+                out[k] = min(out[k], float(trees[b].query(points[a])[0].min()))
     return out
+
+
+def _finite(points: np.ndarray) -> np.ndarray:
+    """The rows of ``points`` (N, 3) that are finite (NaN pads a shorter flagellum)."""
+    return points[np.isfinite(points).all(axis=1)]
 
 
 def contact_length(X: np.ndarray, s: np.ndarray, within: float = MEET_UM) -> np.ndarray:
@@ -64,13 +88,22 @@ def contact_length(X: np.ndarray, s: np.ndarray, within: float = MEET_UM) -> np.
     weight = np.concatenate([half, [0.0]]) + np.concatenate([[0.0], half])
     out = np.zeros(X.shape[0])
     for f in range(X.shape[0]):
-        others = np.delete(X, f, axis=0).reshape(-1, 3)
-        others = others[np.isfinite(others).all(axis=1)]
-        if not others.size:
+        others = _finite(np.delete(X, f, axis=0).reshape(-1, 3))
+        mine = np.isfinite(X[f]).all(axis=1)
+        if not others.size or not mine.any():
             continue
-        d = np.linalg.norm(X[f][:, None] - others[None], axis=-1).min(axis=1)
-        out[f] = weight[d < within].sum()  # NaN rows compare False
+        d = np.full(X.shape[1], np.inf)
+        d[mine] = cKDTree(others).query(X[f][mine], distance_upper_bound=within)[0]
+        out[f] = weight[d < within].sum()
     return out
+
+
+def contact_lengths(ds: xr.Dataset, frames: np.ndarray | None = None) -> np.ndarray:
+    """(frame, flagellum) :func:`contact_length` of each frame of ``ds`` (um), or of the
+    frames picked by ``frames`` (a boolean or index array over time)."""
+    X = ds.X.values if frames is None else ds.X.values[frames]
+    s = ds.s.values
+    return np.array([contact_length(x, s) for x in X]).reshape(len(X), ds.sizes["flagellum"])
 
 
 def rigid_motion(X: np.ndarray, V: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -150,6 +183,33 @@ def first_time(t: np.ndarray, flag: np.ndarray) -> float:
     return float(t[hits[0]]) if hits.size else float("nan")
 
 
+def first_after(t: np.ndarray, flag: np.ndarray, start: float) -> float:
+    """First output time at or after ``start`` (s) where ``flag`` holds, NaN if none."""
+    return first_time(t, flag & (t >= start - 1e-9))
+
+
+def held_from(t: np.ndarray, flag: np.ndarray) -> float:
+    """The time from which ``flag`` holds at every output time to the last (s), NaN if it
+    does not hold at the last: where a first crossing is not yet a state that lasts."""
+    if not flag.size or not flag[-1]:
+        return float("nan")
+    off = np.flatnonzero(~flag)
+    return float(t[off[-1] + 1] if off.size else t[0])
+
+
+def window(t: np.ndarray, start: float, end: float) -> np.ndarray:
+    """(time,) the output times from ``start`` to ``end`` (s), both included."""
+    return (t >= start - 1e-9) & (t <= end + 1e-9)
+
+
+def at_time(t: np.ndarray, values: np.ndarray, time: float) -> np.ndarray:
+    """``values`` (time, ...) at the output time ``time`` (s): an instant, not a mean."""
+    k = int(np.abs(t - time).argmin())
+    if abs(t[k] - time) > 1e-9 + 1e-6 * abs(time):
+        raise ValueError(f"no output at t = {time} s (nearest {t[k]} s)")
+    return values[k]
+
+
 def excursions(
     t: np.ndarray, d: np.ndarray, within: float = BUNDLE_UM, away: float = 2 * BUNDLE_UM
 ) -> list[tuple[float, float, float]]:
@@ -227,7 +287,7 @@ def summary(ds: xr.Dataset, meet: float = MEET_UM, bundle: float = BUNDLE_UM) ->
         row["max_hook_angle_deg"] = _max(hook_angle_deg(ds))
     if tips.shape[1]:
         onset = first_time(t, closest_approach(ds) <= meet)
-        done = first_time(t, np.all(tips <= bundle, axis=1))
+        done = first_time(t, all_pairs_near(ds, bundle))
         row.update(
             bundle_onset_s=onset,
             bundle_complete_s=done,
