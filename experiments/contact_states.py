@@ -1,5 +1,5 @@
 """States just before first contact, at `resolution=quick`, for the test that runs every
-multi-flagella experiment through its first contact (issue 11, item 1).
+multi-flagella experiment through its first contact.
 
     python experiments/contact_states.py            # all (about 8 min on 2 cores)
     python experiments/contact_states.py fig11      # one
@@ -34,7 +34,7 @@ EXPERIMENTS = {  # name: (overrides, limit s)
         ["experiment=fig11", "scene.half_angle=5", "flagellum.hook.bend_ratio=0.0125"],
         0.4,
     ),
-    # with the cell body (the experiments' default since session 14) the flagella first
+    # with the cell body (the experiments' default) the flagella first
     # touch later than with the point motor (Fig. 12 at quick: 0.215 s against 0.11 s)
     "fig12": (["experiment=fig12"], 0.4),
 }

@@ -5,7 +5,7 @@ defaults:
   - override /scene: angled
 # the motors' reactions on a cell body of radius 1 um behind them, not at each motor node:
 # it reproduces more of Figs. 9-13 than the paper's point motor does (docs/modelling.md,
-# "Which to use"); motor.body_radius=0 is the point motor
+# "Motor"); motor.body_radius=0 is the point motor
 motor:
   body_radius: 1.0
 t_end: 1.0

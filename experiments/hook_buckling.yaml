@@ -2,11 +2,8 @@
 # Hook buckling under the motor's torque (Greenhill), the mechanism behind Fig. 10's corner:
 # one flagellum, its motor anchored outside the fluid so the hook carries the filament's
 # whole drag torque; hook length x hook bending modulus.  A hook buckles when that torque
-# exceeds 2 pi A_hook / L_hook.  Under forward Euler the anchored motor needs a smaller step
-# (docs/stability.md); the implicit default holds it.  The table in experiments/README.md
-# was made with the former quick preset and Euler:
-#   flagsim -m experiment=hook_buckling resolution=quick discretization.ds=0.1 \
-#     discretization.eps=0.25 solver=euler solver.dt=3e-7
+# exceeds 2 pi A_hook / L_hook (docs/modelling.md, "Motor").  Under forward Euler the
+# anchored motor needs a smaller step (docs/stability.md); the implicit default holds it.
 motor:
   tether_reaction_on_fluid: false
 t_end: 0.1

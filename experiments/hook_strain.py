@@ -1,6 +1,6 @@
 """How hard a run's motors strain and wind their hooks, frame by frame: a Markdown table for
-docs/modelling.md ("A hook sheared by its own motor") and docs/stability.md ("A hook wound
-past one segment").
+docs/modelling.md ("A hook sheared by its own motor") and docs/stability.md ("At the
+extremes": a coarse hook wound against its motor).
 
     python experiments/hook_strain.py RESULT.h5 [--flagellum 0]
 

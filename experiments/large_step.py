@@ -3,7 +3,7 @@
     python experiments/large_step.py                  # every case (about 40 min on 2 cores)
     python experiments/large_step.py --cases fig5     # one flagellum only (about 10 min)
 
-Cases (issue 9's accuracy bars): four flagella on the Fig. 8 ring for 40 ms, and one
+Cases (the accuracy bars of docs/accuracy.md): four flagella on the Fig. 8 ring for 40 ms, and one
 flagellum through Fig. 5's motor reversal (0-0.1 s).  Each run is a `flagsim` job in
 OUT/CASE/NAME (default results/large_step), started with resume=true, so a finished run is
 reused and a killed one continues.  The reference is `solver=euler` (forward Euler at

@@ -42,7 +42,7 @@ from flagsim.analysis.metrics import (
 
 ROOT = Path(__file__).resolve().parents[1]
 RUNS = ROOT / "experiments" / "runs"
-DOCS = [ROOT / "docs" / "results.md", ROOT / "README.md"]
+DOCS = [ROOT / "docs" / "results.md", ROOT / "docs" / "performance.md", ROOT / "README.md"]
 PRESETS = ("paper", "medium", "quick")
 NONE = "no archived run"
 REVERSAL_S, CCW_AGAIN_S = 0.7, 0.9  # Figs. 12-13: the cycle's first and last transitions
@@ -152,6 +152,25 @@ def _by_preset(figure: str, cell, quick: str = NONE) -> list[str]:
     return out
 
 
+def _quantity_table(
+    figure: str,
+    rows,
+    quantities: list[tuple[str, str]],
+    paper: list[str] | None = None,
+    header: tuple[str, str] = ("quantity", "definition"),
+) -> str:
+    """A row per (quantity, definition), the paper's statement beside it where given, then
+    a column per preset: ``rows(names)`` is a preset's cells, one per quantity."""
+    cells = [c if isinstance(c, list) else [c] * len(quantities) for c in _by_preset(figure, rows)]
+    said = [[x] for x in paper] if paper is not None else [[]] * len(quantities)
+    body = [
+        [q, d, *s, *(c[i] for c in cells)]
+        for i, ((q, d), s) in enumerate(zip(quantities, said, strict=True))
+    ]
+    presets = [f"`{p}`" for p in PRESETS]
+    return _table([*header, *(["the paper"] if paper is not None else []), *presets], body)
+
+
 # -- Fig. 8 --------------------------------------------------------------------------------
 
 
@@ -173,7 +192,6 @@ def fig8() -> str:
             str(int(np.isnan(ds.X.values).sum())),
         ]
 
-    cells = _by_preset("fig8", lambda names: rows(names[0]))
     quantities = [
         ("first meeting (s)", f"first frame with points of two flagella within {MEET_UM} µm"),
         ("bundle complete (s)", f"first frame with every pair of tips within {BUNDLE_UM} µm"),
@@ -192,11 +210,7 @@ def fig8() -> str:
         "no interpenetration",
         "",
     ]
-    body = [
-        [q, d, p, *(c[i] if isinstance(c, list) else c for c in cells)]
-        for i, ((q, d), p) in enumerate(zip(quantities, paper, strict=True))
-    ]
-    return _table(["quantity", "definition", "the paper", *[f"`{p}`" for p in PRESETS]], body)
+    return _quantity_table("fig8", lambda names: rows(names[0]), quantities, paper)
 
 
 # -- Fig. 9 --------------------------------------------------------------------------------
@@ -489,7 +503,6 @@ def fig12() -> str:
             f"{_d(at_time(t, tip1, 1.2))}; {_d(tip1[-1])} at {t[-1]:.3g} s",
         ]
 
-    cells = _by_preset("fig12", rows)
     quantities = [
         ("first meeting (s)", f"points of two flagella within {MEET_UM} µm"),
         ("tips 1, 2, 3 to tip 4 at 0.7 s (µm)", "central tip, instant"),
@@ -521,11 +534,7 @@ def fig12() -> str:
         "",
         "",
     ]
-    body = [
-        [q, d, p, *(c[i] if isinstance(c, list) else c for c in cells)]
-        for i, ((q, d), p) in enumerate(zip(quantities, paper, strict=True))
-    ]
-    return _table(["quantity", "definition", "the paper", *[f"`{p}`" for p in PRESETS]], body)
+    return _quantity_table("fig12", rows, quantities, paper)
 
 
 def fig12_pace() -> str:
@@ -550,7 +559,6 @@ def fig12_pace() -> str:
             f"{needed:.1f} ({needed / bundling.mean():.1f}× the bundling pace)",
         ]
 
-    cells = _by_preset("fig12", rows)
     quantities = [
         ("outer tips closing on tip 4 while the bundle forms (µm/s)", "tips 1, 2, 3; 0.1–0.3 s"),
         (
@@ -566,11 +574,8 @@ def fig12_pace() -> str:
         ("flagellum 1's arc zipping on its return (µm/s)", "from then to the end"),
         ("closing a return by 1.0 s would need (µm/s)", "(tip 1 at 0.9 s − 0.5 µm) / 0.1 s"),
     ]
-    body = [
-        [q, d, *(c[i] if isinstance(c, list) else c for c in cells)]
-        for i, (q, d) in enumerate(quantities)
-    ]
-    return _table(["rate", "definition (least-squares lines)", *[f"`{p}`" for p in PRESETS]], body)
+    header = ("rate", "definition (least-squares lines)")
+    return _quantity_table("fig12", rows, quantities, header=header)
 
 
 def fig13() -> str:
@@ -605,7 +610,6 @@ def fig13() -> str:
             _d(pairs[-1]),
         ]
 
-    cells = _by_preset("fig13", rows)
     quantities = [
         ("tip 1 to tip 4 from 0.7 s (µm)", "the reversing pair, every frame to the end"),
         ("tip 2 to tip 3 from 0.7 s (µm)", "the normal pair, every frame to the end"),
@@ -634,11 +638,7 @@ def fig13() -> str:
         "",
         "",
     ]
-    body = [
-        [q, d, p, *(c[i] if isinstance(c, list) else c for c in cells)]
-        for i, ((q, d), p) in enumerate(zip(quantities, paper, strict=True))
-    ]
-    return _table(["quantity", "definition", "the paper", *[f"`{p}`" for p in PRESETS]], body)
+    return _quantity_table("fig13", rows, quantities, paper)
 
 
 def fig14() -> str:
@@ -654,7 +654,6 @@ def fig14() -> str:
             _ds(at_time(t, to_c, REVERSAL_S)),
         ]
 
-    cells = _by_preset("fig12", rows)
     quantities = [
         ("tips 1, 2, 3 to tip 4 at 0.5 s (µm)", "instant"),
         ("tips 1, 2, 3 to tip 4, 0.6–0.7 s (µm)", "mean over the frames (window)"),
@@ -662,11 +661,7 @@ def fig14() -> str:
         ("tips 1, 2, 3 to tip 4 at 0.7 s (µm)", "instant"),
     ]
     paper = ["2.45 at t = 0, falling", '"close to 0"', "", ""]
-    body = [
-        [q, d, p, *(c[i] if isinstance(c, list) else c for c in cells)]
-        for i, ((q, d), p) in enumerate(zip(quantities, paper, strict=True))
-    ]
-    return _table(["quantity", "definition", "the paper", *[f"`{p}`" for p in PRESETS]], body)
+    return _quantity_table("fig12", rows, quantities, paper)
 
 
 # -- README: wall time ---------------------------------------------------------------------
@@ -677,17 +672,23 @@ LOG_LINE = re.compile(
 )
 
 
-def wall_s(name: str, until: float, since: float = 0.0) -> float:
-    """Seconds of wall the archived run ``name`` took from ``since`` to ``until`` (s of
-    simulated time), by its log: each batch's pace times its span, the last batch logged
-    for each time (a resumed run recomputes from its checkpoint); NaN where the log does
-    not cover the span."""
+def log_batches(name: str) -> dict[float, tuple[float, float]]:
+    """The archived run ``name``'s progress log: simulated time at the end of each batch ->
+    (its span, s; its pace, s of wall per simulated s), the last logged for each time (a
+    resumed run recomputes from its checkpoint)."""
     batches = {}
     for line in (RUNS / name / "flagsim.log").read_text().splitlines():
         m = LOG_LINE.search(line)
         if m:
-            t = round(float(m["t"]), 6)
-            batches[t] = (float(m["span"]), float(m["pace"]))
+            batches[round(float(m["t"]), 6)] = (float(m["span"]), float(m["pace"]))
+    return batches
+
+
+def wall_s(name: str, until: float, since: float = 0.0) -> float:
+    """Seconds of wall the archived run ``name`` took from ``since`` to ``until`` (s of
+    simulated time), by its log: each batch's pace times its span; NaN where the log does
+    not cover the span."""
+    batches = log_batches(name)
     inside = {t: b for t, b in batches.items() if since + 1e-9 < t <= until + 1e-9}
     covered = sum(span for span, _ in inside.values())
     if abs(covered - (until - since)) > 1e-6:
@@ -699,17 +700,32 @@ def _minutes(seconds: float) -> str:
     return "not logged" if not np.isfinite(seconds) else f"{seconds / 60:.0f} min"
 
 
-def readme_wall() -> str:
-    """Wall time of each archived run of an experiment at its own end time, by its log."""
+EXPERIMENTS = {  # experiment= -> what it reproduces (docs/results.md has each figure)
+    "fig4a": "Fig. 4a: one flagellum's flux over blob size × filament length",
+    "fig4b": "Fig. 4b: flux over helical pitch × radius",
+    "fig5": "Figs. 5–6: the polymorphic cycle: torsion, flux, energies",
+    "fig7": "Fig. 7: bending and twist energy over pitch × radius",
+    "fig8": "Fig. 8: four flagella bundle; `-m` over `scene.n` = 1–4: Fig. 9's fluxes",
+    "fig10": "Fig. 10: two flagella, bundling over hook length × stiffness (12 jobs)",
+    "fig11": "Fig. 11: two flagella at an angle 2φ × hook stiffness (24 jobs)",
+    "fig12": "Figs. 12, 14: a reversing flagellum leaves the bundle and rejoins it",
+    "fig13": "Figs. 13, 14: two reversing flagella leave as a second bundle",
+    "hook_buckling": "Fig. 10's corner: a hook buckling past Greenhill's torque (9 jobs)",
+}
+
+
+def readme_experiments() -> str:
+    """Every experiment, what it reproduces, and the wall time of each archived run of it
+    to the experiment's own end, by the run's log."""
+    ring = {
+        "paper": {1: "fig9_paper_n1", 3: "fig9_paper_n3", 4: "fig8_paper"},
+        "medium": {2: "fig9_medium_n2", 3: "fig9_medium_n3", 4: "fig8_medium"},
+    }
     cell = {
-        ("fig8", "paper"): _minutes(wall_s("fig8_paper", 1.0)),
-        ("fig8", "medium"): _minutes(wall_s("fig8_medium", 1.0)),
-        ("fig8 n = 1–3 (Fig. 9)", "paper"): ", ".join(
-            f"n = {n}: {_minutes(wall_s(f'fig9_paper_n{n}', 1.0))}" for n in (1, 3)
-        ),
-        ("fig8 n = 1–3 (Fig. 9)", "medium"): ", ".join(
-            f"n = {n}: {_minutes(wall_s(f'fig9_medium_n{n}', 1.0))}" for n in (2, 3)
-        ),
+        ("fig8", p): ", ".join(f"n = {k}: {_minutes(wall_s(v, 1.0))}" for k, v in runs.items())
+        for p, runs in ring.items()
+    }
+    cell |= {
         ("fig12", "paper"): _minutes(wall_s("fig12_paper", 1.2)),
         ("fig12", "medium"): _minutes(wall_s("fig12_medium", 1.2)),
         ("fig13", "paper"): _minutes(
@@ -719,11 +735,37 @@ def readme_wall() -> str:
             wall_s("fig12_medium_at_0.695", 0.695) + wall_s("fig13_medium", 1.2, 0.695)
         ),
     }
+    for figure in ("fig10", "fig11"):
+        for preset in ARCHIVES[figure]:
+            cell[figure, preset] = "not logged"
     rows = [
-        [f"`{e}`", *[cell.get((e, p), "–") for p in PRESETS]]
-        for e in ("fig8", "fig8 n = 1–3 (Fig. 9)", "fig12", "fig13")
+        [f"`{e}`", about, *[cell.get((e, p), "–") for p in PRESETS]]
+        for e, about in EXPERIMENTS.items()
     ]
-    return _table(["experiment", *[f"`{p}`" for p in PRESETS]], rows)
+    return _table(["`experiment=`", "reproduces", *[f"`{p}`" for p in PRESETS]], rows)
+
+
+def pace() -> str:
+    """Wall per simulated second of the archived ring runs, apart and bundled, by their logs."""
+    rows = []
+    for name in ("fig9_paper_n3", "fig8_paper", "fig9_medium_n2", "fig9_medium_n3", "fig8_medium"):
+        batches = log_batches(name)
+        t = np.array(sorted(batches))
+        p = np.array([batches[x][1] for x in t])
+        apart = float(np.median(p[(t > 0.005 + 1e-9) & (t <= 0.15 + 1e-9)]))
+        late = float(np.median(p[(t > 0.8 + 1e-9) & (t <= 1.0 + 1e-9)]))
+        n = run(name).sizes["flagellum"]
+        rows.append([f"`{name}`", str(n), f"{apart:.3g}", f"{late:.3g}", f"{late / apart:.1f}"])
+    return _table(
+        [
+            "archive",
+            "flagella",
+            "apart, 0.005–0.15 s (s per simulated s)",
+            "bundled, 0.8–1 s (s per simulated s)",
+            "bundled ÷ apart",
+        ],
+        rows,
+    )
 
 
 TABLES = {
@@ -736,7 +778,8 @@ TABLES = {
     "fig12_pace": fig12_pace,
     "fig13": fig13,
     "fig14": fig14,
-    "readme_wall": readme_wall,
+    "readme_experiments": readme_experiments,
+    "pace": pace,
 }
 MARKED = re.compile(r"(<!-- tables.py (?P<name>\w+) -->\n)(?P<body>.*?)(<!-- /tables.py -->)", re.S)
 

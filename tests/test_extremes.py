@@ -164,7 +164,7 @@ def test_every_multi_flagella_experiment_runs_through_first_contact_at_quick(pat
     """Each experiment with several flagella, at `resolution=quick`, from 3 ms before its
     first contact (states made by experiments/contact_states.py, which also ran each one
     past contact) to 2 ms after it: no rejected substep, the contact recorded,
-    strains those of a rod (issue 11: the former quick preset blew up at first contact)."""
+    strains those of a rod (a coarser preset once blew up at first contact)."""
     from hydra import compose, initialize_config_dir
 
     from flagsim.cli.main import CONF
@@ -299,8 +299,8 @@ def test_a_bundles_loads_show_no_sawtooth_between_refreshes():
 def _stored_run_state(name: str, *more: str):
     """(data, config, model, stepper memory) of tests/data/NAME.npz: a run's state with its
     config overrides (and ``more``) and its stepper's memory, as a checkpoint keeps them.
-    The runs before session 15 had the point motor, which the multi-flagella experiments
-    no longer default to: a later run's state says motor.body_radius in ``more``."""
+    A state is read with the point motor (motor.body_radius=0), the model of the runs most
+    states come from; a state of a run on a cell body passes its radius in ``more``."""
     from flagsim.cli.bench import _run_state
 
     path = Path(__file__).parent / "data" / f"{name}.npz"

@@ -217,7 +217,7 @@ def test_four_flagella_in_a_bundle_at_the_papers_physics_step_through_contact():
     four flagella press together near s = 2.9 um): 100 steps of 5 us through the contacts
     with the default stepper.
 
-    Two faults stopped this run (docs/stability.md, "Four flagella in a bundle"): a reused
+    Two faults stopped this run (docs/stability.md, "Step control"): a reused
     operator that turned the contacts' stiffness with each node's triad (4 contacts became
     60, halvings without end, 30 rejected substeps here), and blocks of 8 nodes, too short
     for four rods within a blob of each other (the step map's eigenvalue -1.4 there)."""

@@ -213,7 +213,7 @@ def _azimuthal(rows, part):
 
 def test_the_point_motors_reaction_turns_a_neighbours_hook_the_other_way_as_a_rotlet():
     """The point motor puts the tether's reaction into the fluid one node from its hook
-    (issue 10's first suspect): at a neighbour's hook, 1.2 um to the side, the reaction's
+    (docs/modelling.md, "Motor"): at a neighbour's hook, 1.2 um to the side, the reaction's
     flow is the rotlet of minus the motor torque T, -T / (8 pi mu d^2) azimuthally (d >>
     eps), and it outweighs what the turning rod drives there, so a neighbour's hook sits in
     fluid turning against the filament's turn."""

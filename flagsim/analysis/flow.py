@@ -1,5 +1,5 @@
 """The flow a flagellum's loads drive beside it, split by what applies them: how a motor
-model acts on a neighbour's hook (issue 10; docs/modelling.md, "Motor node"); and the loads
+model acts on a neighbour's hook (docs/modelling.md, "Motor"); and the loads
 a fixed shape needs to turn rigidly, to tell the discrete hydrodynamics of a scene's
 geometry from its dynamics (docs/accuracy.md)."""
 

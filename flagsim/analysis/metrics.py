@@ -128,7 +128,7 @@ def suspect_frames(
     of its ``around`` neighbours on each side and over ``floor_pN``: a substep that pushed
     many points into contact just before the frame, gone a frame later.  Such a frame's
     flux is that overshoot's (-230 to -4718 um^3/s in the four such frames of the Fig. 8
-    and 12 runs, docs/results.md; docs/stability.md, "Overshoot into a new contact"), so
+    and 12 runs, docs/results.md; docs/stability.md, "Step control"), so
     means over frames leave it out.  The floor keeps out first touches (a few pN among
     zeros).  All False without contact."""
     if "contact_force" not in ds:
@@ -251,7 +251,7 @@ def frame_flux(ds: xr.Dataset) -> np.ndarray:
     """Each frame's flux (um^3/s) for means over frames: its interval's mean (flux_mean)
     where the run recorded one, else the frame's instant (runs from before flux_mean, and
     their frames before a resume).  Instants half a motor turn apart see two phases of a
-    bundle's turn only: docs/accuracy.md, "Where the bundle's flux gap sits"."""
+    bundle's turn only: docs/accuracy.md, "A bundle's flux and the step"."""
     flux = ds.flux.values
     if "flux_mean" not in ds:
         return flux

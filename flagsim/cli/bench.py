@@ -495,7 +495,7 @@ def bench_flux_parts(run: str, state_path: str | None, radii: list[float]) -> li
 
 
 # Above this eps/ds the dense resistance solve stops converging in ds: a 2.94 um rod at
-# eps 0.35 um gives the same flux to 0.3 % at eps/ds 2.3-4.4, 4 % off at 5 (session 25).
+# eps 0.35 um gives the same flux to 0.3 % at eps/ds 2.3-4.4, 4 % off at 5.
 MAX_EPS_OVER_DS = 4.5
 
 
@@ -508,7 +508,7 @@ def bench_rotation_resistance(
     (pN nm) and flux (um^3/s, the run's disk) of the loads that motion needs, for all the
     flagella and for the first alone.  Equal rows say the discrete hydrodynamics of this
     geometry is converged in the spacing, so a gap between runs at two spacings is in their
-    dynamics (docs/accuracy.md, "Where the bundle's flux gap sits")."""
+    dynamics (docs/accuracy.md, "A bundle's flux and the step")."""
     from flagsim.analysis.flow import resampled, rigid_rotation_loads
     from flagsim.config.build import flux_disk
     from flagsim.hydro import disk_flux
@@ -555,8 +555,8 @@ def bench_lateral_flow(
 ) -> tuple[dict, list[dict]]:
     """The flow a run's first flagellum drives beside it at its checkpoint or a state
     (:func:`flagsim.analysis.flow.lateral_flow`), with the rod's axial force on the fluid
-    (pN, the reaction left out) and the motor torque (pN nm): issue 10's measure of how a
-    motor model acts on a neighbour's hook."""
+    (pN, the reaction left out) and the motor torque (pN nm): how a motor model acts on a
+    neighbour's hook."""
     from flagsim.analysis.flow import lateral_flow, motor_torque, rod_axial_force
 
     model, X, t, _, _ = _loaded_state(run, state_path)
@@ -680,7 +680,7 @@ def bench_refresh(
     first ``skip`` steps, where a stored state (a checkpoint falls just before a refresh)
     snaps back to the slow manifold, left out of the flux columns.  In a bundle the
     factorization's age showed as a sawtooth until the contacts were taken apart from the
-    co-rotated rod operator (docs/accuracy.md, "A bundle's loads between refreshes")."""
+    co-rotated rod operator (docs/accuracy.md, "The implicit operator between refreshes")."""
     from omegaconf import OmegaConf
 
     from flagsim.config.build import flux_disk
@@ -1069,7 +1069,7 @@ def _table(rows: list[dict]) -> str:
 
 
 def cpu_model() -> str:
-    """The CPU's model name (it changes between sessions here: quote it with every number)."""
+    """The CPU's model name (machines change: quote it with every number)."""
     try:
         for line in open("/proc/cpuinfo"):
             if line.startswith("model name"):

@@ -42,9 +42,10 @@ class FlagellumConfig:
 
 @dataclass
 class PolymorphConfig:
-    # Prescribed polymorphic transformations (Sec. II B).  No schedule while start and
-    # times are both null.  Transition i starts at start + i * interval (or at times[i])
-    # and turns the filament into sequence[i], behind a kink running at kink_speed.
+    """Prescribed polymorphic transformations (Sec. II B).  No schedule while start and
+    times are both null.  Transition i starts at start + i * interval (or at times[i])
+    and turns the filament into sequence[i], behind a kink running at kink_speed."""
+
     start: float | None = None  # s, t_ns of the paper
     interval: float = 0.1  # s, t_sc - t_ns = t_cn - t_sc
     times: list[float] | None = None  # s, explicit start times (instead of start/interval)
@@ -72,7 +73,7 @@ class MotorConfig:
     tether_reaction_on_fluid: bool = True
     # um; > 0: the reactions go into the fluid at one cell body of this radius behind the
     # motors (one regularized Stokeslet and rotlet of blob body_radius) instead of at each
-    # motor node's own blob; 0: the point motor (docs/modelling.md, "Motor node").
+    # motor node's own blob; 0: the point motor (docs/modelling.md, "Motor").
     body_radius: float = 0.0
     # With a polymorph schedule the motor reverses with it (Fig. 5): from each transition on
     # it turns at rate x H(form) / H(rest form), i.e. CW while the filament turns
@@ -83,7 +84,8 @@ class MotorConfig:
 
 @dataclass
 class FlagellumSlot:
-    # Per-flagellum settings; null keeps the layout's placement or the shared default.
+    """Per-flagellum settings; null keeps the layout's placement or the shared default."""
+
     position: list[float] | None = None  # motor position, um
     axis: list[float] | None = None  # motor axis (D^3 of the tethered triad)
     form: str | None = None
@@ -106,7 +108,7 @@ class SceneConfig:
     half_angle: float = 10.0  # angled: phi, degrees (> 0 the axes splay apart)
     tilt: float = 15.0  # central: lean of the outer axes away from the centre, degrees
     tip_distance: float = 2.45  # central: initial distance of each outer tip to the central one, um
-    flagella: list[FlagellumSlot] = field(default_factory=list)  # per-flagellum settings
+    flagella: list[FlagellumSlot] = field(default_factory=list)
 
 
 @dataclass
@@ -117,9 +119,10 @@ class ContactConfig:
 
 @dataclass
 class TracerConfig:
-    # Passive fluid markers (gray in Figs. 5, 8): `count` seeded at random (with `seed`) in a
-    # cylinder of `radius` um about the mean motor axis, from the motors to `height` um
-    # (null: the reference flagellum's reach); or the explicit `points`.
+    """Passive fluid markers (gray in Figs. 5, 8): `count` seeded at random (with `seed`) in
+    a cylinder of `radius` um about the mean motor axis, from the motors to `height` um
+    (null: the reference flagellum's reach); or the explicit `points`."""
+
     count: int = 0
     radius: float = 1.5  # um
     height: float | None = None  # um
@@ -139,7 +142,7 @@ class DiscretizationConfig:
     eps_over_ds: float = 3.5  # blob size eps = eps_over_ds * ds (paper: 3.5) ...
     eps: float | None = None  # ... unless eps is given here, um
     # point spacing on the hook, um (null: ds).  Lets a coarse filament keep the paper's hook
-    # of two segments (hook_ds 0.03 with ds 0.06: docs/accuracy.md, "A hook of its own")
+    # of two segments (hook_ds 0.03 with ds 0.06: docs/accuracy.md, "The presets")
     hook_ds: float | None = None
 
 
@@ -155,13 +158,13 @@ class SolverConfig:
     # mobility's blocks of `block` nodes: steps ~100x Euler's limit; flagsim.dynamics.implicit)
     integrator: str = "implicit"
     # implicit: nodes per block of the mobility kept implicit (8 | 16 | 32 ...); 32 holds four
-    # flagella in a tight bundle at 5 us, 8 and 16 do not (docs/stability.md, "Contact")
+    # flagella in a tight bundle at 5 us, 8 and 16 do not (docs/stability.md, "Step control")
     block: int = 32
     refresh: int = 50  # implicit: steps between refreshes of its Jacobian and factorization
     # implicit: most blocks one cluster of the implicit mobility may hold (blocks of
     # different flagella within 3 eps merge).  Clusters start at 4 blocks and grow, 2x at a
     # time, where the step map goes past -1, before the substep is halved: four flagella in
-    # a tight bundle need 8-16 (docs/stability.md, "Clusters in a bundle")
+    # a tight bundle need 8-16 (docs/stability.md, "Step control")
     merge: int = 16
     tolerance: float = 1.0e-4  # adaptive: local position error allowed per substep, um
     # precision of the regularized Stokes sums: float64 | float32 (about 2x faster kernel;
@@ -179,8 +182,9 @@ class SolverConfig:
 
 @dataclass
 class FluxConfig:
-    # Disk for the flux diagnostic; positive flux = flow along the normal.  Defaults: normal
-    # along the motor axis, centred on it, `offset` um beyond the reference tip.
+    """Disk for the flux diagnostic; positive flux = flow along the normal.  Defaults: normal
+    along the motor axis, centred on it, `offset` um beyond the reference tip."""
+
     center: list[float] | None = None  # um
     normal: list[float] | None = None
     radius: float = 1.0  # um
@@ -211,7 +215,7 @@ class StopConfig:
     # steady state of Figs. 10-11, and the dearest part of a run: their sweeps stop there.
     # Checked at output frames; a run without two flagella never stops on it
     bundled_for: float | None = None
-    # um: a bundle is complete when every pair of tips is this close (docs/analysis.md)
+    # um: a bundle is complete when every pair of tips is this close (docs/reference/metrics.md)
     bundle_distance: float = BUNDLE_UM
 
 
@@ -231,7 +235,8 @@ class Config:
     t_end: float = 0.01  # simulated time, s
     resume: bool = False  # continue an existing result from its checkpoint (same config)
     # start from the checkpoint of another run (its job directory or result file) that this
-    # one repeats up to there: only schedules that begin after it may differ (docs/analysis.md)
+    # one repeats up to there: only schedules that begin after it may differ
+    # (docs/how-to/resume-and-branch.md)
     branch_from: str | None = None
 
 

@@ -20,11 +20,11 @@ Jacobian and its factorization (cluster by cluster, :class:`ClusterLU`) are reus
 ``refresh`` steps, turned with each
 node's triad in between (co-rotation, :meth:`LinearlyImplicit._apply_inverse`), and
 refreshed early when the substep changes or a triad has turned by ``max_stale_turn`` rad
-(at the paper's 5e-6 s and 100 Hz, the 50 steps between refreshes turn 0.16 rad: the
-schedule comes first).  The contacts are not in the factorization: their normal stiffness
+(at the paper's 5e-6 s and 100 Hz, the 50 steps between refreshes turn a rod by 0.16 rad:
+the schedule comes first).  The contacts are not in the factorization: their normal stiffness
 is taken at every substep, along its lab-frame line of centres, by low-rank (Woodbury)
 terms on the co-rotated rod operator (:class:`ContactBasis`), so the operator does not go
-stale in a bundle either (docs/accuracy.md, "A bundle's loads between refreshes"); a
+stale in a bundle either (docs/accuracy.md, "The implicit operator between refreshes"); a
 contact's force moves the nodes of every cluster near it, so a pair that the cap on a
 cluster's size splits between two still moves with its true relative mobility.
 
@@ -55,7 +55,7 @@ of two flagella coming into contact, retried on clusters of their present contac
 held only ``retry_hold`` substeps.  Fig. 12's bundle at 1.06 s, 3 ms: held 1000 substeps
 after each of its 6 rejections it took 3168 substeps, 20 factorizations and 102 s; held
 30, 861 substeps for 12 rejections, 34 factorizations and 74 s, the tips within 0.007 um
-(docs/performance.md, session 23, with the alternatives that did worse: in a bundle
+(with the alternatives that did worse, measured: in a bundle
 rejections come in runs, each a transient).  A cause that persists costs a rejected
 substep and two factorizations per ``retry_hold`` + 1 substeps at most, and some
 accuracy: fig4a's corner, a hook the point motor shears (a strain jump every few tens of
@@ -359,7 +359,7 @@ class LinearlyImplicit:
     (:meth:`_remedy`) where the step map goes past -1: from Fig. 8's bundle at 0.44 s,
     clusters held at 4 blocks shortened the substep to 6e-7 s (1489 substeps in 2 ms of
     5e-6 s), held at 8 to 8e-8 s on one trajectory (1020), grown from 4 to 16 they took 454
-    (docs/stability.md, "Clusters in a bundle"); grown, they stay (:meth:`_remedy`).
+    (docs/stability.md, "Step control"); grown, they stay (:meth:`_remedy`).
     A substep shortened for a mode is held ``hold`` substeps, one shortened for a rejected
     substep ``retry_hold`` (module docstring).
     Contacts since a refresh are taken by :class:`ContactBasis`, up to ``max_contact_nodes``
@@ -586,7 +586,7 @@ class LinearlyImplicit:
         spinning about its own axis): turned with the triads it would be off by the angle
         turned since the factorization (0.16 rad at 100 Hz over 50 steps of 5 us), at
         stiffness x step ~ 100, which drove Fig. 8's bundle unstable; and kept in the lab
-        frame with its nodes' rod blocks (session 16) it left their stiff strains off the
+        frame with its nodes' rod blocks it left their stiff strains off the
         slow manifold in proportion to that angle, a sawtooth in the loads between
         refreshes (docs/accuracy.md).  So the contacts are taken apart from the rod's
         operator, by the Woodbury identity, in each node's frame of the factorization."""
@@ -676,7 +676,7 @@ class LinearlyImplicit:
         35 substeps (5 % a substep, no zigzag, no jump past ``max_strain_jump``), to 0.4 by
         0.5165 s, where the blow-up guard stopped the run (shear + stretch 58 % of the
         elastic energy); clusters of 8 blocks, taken at the first rejected substep, brought
-        it back down (docs/stability.md, "A mode past +1").  Physical strains stay below
+        it back down (docs/stability.md, "Step control").  Physical strains stay below
         5e-3 in a bundle and grow far slower than 1 % a substep (a hook the point motor
         shears to 0.12 takes ~2400 substeps)."""
         grew = after > self.creep_floor and after > (1.0 + self.creep) * before
@@ -767,7 +767,7 @@ class LinearlyImplicit:
         reverses every substep and grows 16 % a substep.  In the tight bundle (Fig. 8 at
         0.545 s) contacts coming and going keep the jump near 1e-3, now and then growing
         and reversing eight substeps in a row: watched from 1e-3, the substep halved there
-        for nothing (docs/stability.md, "False alarms"), hence ``wobble`` 1e-2.
+        for nothing (docs/stability.md, "Step control"), hence ``wobble`` 1e-2.
         """
         rate = dq[:, :3] / h
         if self._rate is not None and self._rate.shape == rate.shape:

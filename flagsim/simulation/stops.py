@@ -7,7 +7,7 @@ import itertools
 import numpy as np
 
 # um: a bundle is complete when every pair of free ends is this close (about a helix
-# diameter plus D_m; docs/analysis.md)
+# diameter plus D_m; docs/reference/metrics.md)
 BUNDLE_UM = 0.5
 
 
