@@ -16,18 +16,15 @@ from __future__ import annotations
 import itertools
 import os
 import time
-from pathlib import Path
 
 import numba
-from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
+from flagsim.config import compose
 from flagsim.config.build import build_scene_from, to_config
-from flagsim.config.schema import register
 from flagsim.dynamics.integrators import make_stepper
 from flagsim.dynamics.rhs import Model
 
-CONF = Path(__file__).resolve().parents[1] / "conf"
 SHARING = 1.5  # slowdown of each job when the sweep runs two at a time
 EXPERIMENTS = ["fig4a", "fig4b", "fig5", "fig7", "fig8", "fig10", "fig11", "fig12", "fig13"]
 
@@ -39,7 +36,7 @@ def sweep_points(cfg) -> list[list[str]]:
 
 
 def step_cost(overrides: list[str], steps: int = 200) -> tuple[float, int]:
-    cfg = compose("config", overrides=overrides)
+    cfg = compose(overrides)
     c = to_config(OmegaConf.to_container(cfg, resolve=True))
     sv = c.solver
     model = Model(build_scene_from(c), sv.precision)
@@ -54,23 +51,21 @@ def step_cost(overrides: list[str], steps: int = 200) -> tuple[float, int]:
 
 
 def main() -> None:
-    register()
     cores = os.cpu_count() or 1
     rows = []
-    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
-        for name in EXPERIMENTS:
-            for res in ("quick", "paper"):
-                base = [f"experiment={name}", f"resolution={res}"]
-                points = sweep_points(compose("config", overrides=base, return_hydra_config=True))
-                parallel = min(cores, len(points)) if len(points) > 1 else 1
-                numba.set_num_threads(1 if len(points) > 1 else cores)
-                total = 0.0
-                for p in points:
-                    cost, n = step_cost(base + p)
-                    total += cost * n
-                rows.append(
-                    (name, res, len(points), total / parallel * (SHARING if parallel > 1 else 1))
-                )
+    for name in EXPERIMENTS:
+        for res in ("quick", "paper"):
+            base = [f"experiment={name}", f"resolution={res}"]
+            points = sweep_points(compose(base, hydra=True))
+            parallel = min(cores, len(points)) if len(points) > 1 else 1
+            numba.set_num_threads(1 if len(points) > 1 else cores)
+            total = 0.0
+            for p in points:
+                cost, n = step_cost(base + p)
+                total += cost * n
+            rows.append(
+                (name, res, len(points), total / parallel * (SHARING if parallel > 1 else 1))
+            )
     print("| experiment | resolution | jobs | estimated wall time |")
     print("|---|---|---|---|")
     for name, res, jobs, wall in rows:

@@ -1,28 +1,32 @@
 """Bad input gets a clear error at start-up, naming what to change.
 
-Each case is composed as the `flagsim` command composes it (conf/config.yaml and the
-overrides) and run for t_end = 0.  `python -m tests.test_bad_inputs` prints the table in
-docs/stability.md ("Bad input").
+Each case is composed as the `flagsim` command composes it (`flagsim.config.compose`:
+flagsim/conf/config.yaml and the overrides) and run for t_end = 0.
+`python -m tests.test_bad_inputs` prints the table in docs/stability.md ("Bad input").
 """
 
+import functools
 import re
 from pathlib import Path
 
 import pytest
-from hydra import compose, initialize_config_dir
 from hydra.errors import HydraException
-from omegaconf import OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 import flagsim
+from flagsim.config import compose
 from flagsim.config.build import ConfigError
-from flagsim.config.schema import register
-
-CONF = str(Path(__file__).resolve().parents[1] / "conf")
 
 # (what a user tried, overrides, a regex the error must match)
 BAD = [
     ("a misspelt key", ["solver.dtt=1e-6"], r"dtt"),
+    ("a key added that no run reads", ["+unknown.key=1"], r"Key 'unknown' not in 'Config'"),
+    ("a solver key added that none has", ["+solver.order=2"], r"full_key: solver\.order"),
+    ("a misspelt experiment", ["experiment=fig08"], r"'experiment/fig08'.*options.*\bfig8\b"),
+    ("an unknown resolution", ["resolution=fine"], r"'resolution/fine'.*options.*\bmedium\b"),
+    ("an unknown scene", ["scene=hex"], r"'scene/hex'.*options.*\bring\b"),
+    ("an unknown solver preset", ["solver=rk4"], r"'solver/rk4'.*options.*\bimplicit\b"),
+    ("an unknown polymorph preset", ["polymorph=cycles"], r"'polymorph/cycles'.*\bcycle\b"),
     ("a number that is not one", ["solver.dt=fast"], r"solver\.dt"),
     ("a negative length", ["flagellum.filament.length=-1"], r"filament\.length must be"),
     ("a hook longer than the filament", ["flagellum.hook.length=10"], r"shorter than"),
@@ -82,13 +86,12 @@ BAD = [
 ]
 
 
-def error_of(overrides: list[str]) -> str:
-    """The message a run with these overrides stops with ('' if it runs)."""
-    register()
+@functools.cache
+def error_of(overrides: tuple[str, ...]) -> str:
+    """The message a run with these overrides stops with ('' if it runs), the composed
+    config handed over as the command hands it."""
     try:
-        with initialize_config_dir(config_dir=CONF, version_base="1.3"):
-            cfg = compose("config", overrides=[*overrides, "t_end=0"])
-        flagsim.simulate(OmegaConf.to_container(cfg, resolve=True))
+        flagsim.simulate(compose([*overrides, "t_end=0"]))
     except (ConfigError, HydraException, OmegaConfBaseException) as e:
         cause = f"\n{e.__cause__}" if e.__cause__ is not None else ""  # Hydra's reason
         return f"{e}{cause}"
@@ -97,14 +100,36 @@ def error_of(overrides: list[str]) -> str:
 
 @pytest.mark.parametrize("what, overrides, expected", BAD, ids=[b[0] for b in BAD])
 def test_bad_input_is_refused_with_a_clear_message(what, overrides, expected):
-    message = error_of(overrides)
+    message = error_of(tuple(overrides))
     assert message, f"{what}: ran without an error"
     assert re.search(expected, message, re.S), message
 
 
-if __name__ == "__main__":
-    print("| input | overrides | error (first lines) |\n|---|---|---|")
+def table() -> str:
+    """The table of docs/stability.md, "Bad input": each case's first lines of error."""
+    rows = ["| input | overrides | error (first lines) |", "|---|---|---|"]
     for what, overrides, _ in BAD:
-        lines = [x.strip(" -") for x in error_of(overrides).splitlines() if x.strip()]
+        # a list Hydra prints a line each (valid options) on the line that names it
+        message = re.sub(
+            r":?\n\t", lambda m: ": " if m[0][0] == ":" else ", ", error_of(tuple(overrides))
+        )
+        message = message.split("\nConfig search path")[0]  # where this checkout is
+        lines = [x.strip(" -") for x in message.splitlines() if x.strip()]
         said = " / ".join(lines[:3]).replace("|", "/")
-        print(f"| {what} | `{' '.join(overrides)}` | {said[:200]}{'…' * (len(said) > 200)} |")
+        rows.append(f"| {what} | `{' '.join(overrides)}` | {said[:200]}{'…' * (len(said) > 200)} |")
+    return "\n".join(rows) + "\n"
+
+
+def test_the_bad_input_table_of_the_docs_is_what_the_cases_say():
+    page = (Path(__file__).resolve().parents[1] / "docs" / "stability.md").read_text()
+    assert table() in page, "docs/stability.md: python -m tests.test_bad_inputs > table"
+
+
+def test_a_form_of_ones_own_is_still_added_with_plus():
+    """+polymorph.forms.NAME={...} adds to a mapping the schema leaves open."""
+    form = "+polymorph.forms.s={pitch:1000,radius:0.0001,handedness:-1}"
+    assert error_of((form, "flagellum.filament.form=s", "discretization.ds=0.1")) == ""
+
+
+if __name__ == "__main__":
+    print(table(), end="")

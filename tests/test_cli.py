@@ -20,7 +20,7 @@ QUICK = [
 
 def flagsim_cli(tmp_path, *args):
     return subprocess.run(
-        [sys.executable, "-m", "flagsim.cli.main", *args, f"hydra.run.dir={tmp_path}"],
+        [sys.executable, "-m", "flagsim", *args, f"hydra.run.dir={tmp_path}"],
         capture_output=True,
         text=True,
         cwd=tmp_path,

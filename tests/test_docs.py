@@ -58,7 +58,9 @@ def test_every_picture_is_drawn_by_a_command_printed_beside_it_and_every_png_is_
 
 # how the work was done is git's business (the words are split so this file passes)
 HISTORY = re.compile(r"\b(sess" r"ions?|tu" r"rn [0-9]+|iss" r"ue [0-9]+)\b", re.I)
-CHECKED = ("README.md", "CHANGELOG.md", "docs", "experiments", "conf", "flagsim", "tests", ".ci")
+CHECKED = (
+    "README.md", "CHANGELOG.md", "docs", "experiments", "benchmarks", "flagsim", "tests", ".ci"
+)  # fmt: skip
 
 
 def test_no_page_or_source_says_how_the_work_was_done():
@@ -77,7 +79,7 @@ def test_no_page_or_source_says_how_the_work_was_done():
 
 def test_the_reference_pages_are_the_schema_and_the_output_declarations():
     """docs/reference/config.md and output.md are what docs/reference/generate.py writes
-    from flagsim/config/schema.py, conf/ and FrameSpec now."""
+    from flagsim/config/schema.py, flagsim/conf/ and FrameSpec now."""
     generate = _script(DOCS / "reference" / "generate.py")
     for name, page in generate.PAGES.items():
         assert (DOCS / "reference" / name).read_text() == page(), (
@@ -128,7 +130,7 @@ def test_every_section_the_code_points_to_is_there():
     or a bold paragraph lead on it that starts so."""
     pointer = re.compile(r'(docs/[\w/-]+\.md)(?:, | \()"([^"]+)"', re.S)
     missing = []
-    for top in ("flagsim", "tests", "conf", "experiments"):
+    for top in ("flagsim", "tests", "benchmarks", "experiments"):
         for f in sorted((ROOT / top).rglob("*")):
             if f.suffix not in {".py", ".yaml"} or "runs" in f.parts or f.name == "test_docs.py":
                 continue

@@ -165,19 +165,14 @@ def test_every_multi_flagella_experiment_runs_through_first_contact_at_quick(pat
     first contact (states made by experiments/contact_states.py, which also ran each one
     past contact) to 2 ms after it: no rejected substep, the contact recorded,
     strains those of a rod (a coarser preset once blew up at first contact)."""
-    from hydra import compose, initialize_config_dir
-
-    from flagsim.cli.main import CONF
+    from flagsim.config import compose
     from flagsim.config.build import build_scene_from, to_config
-    from flagsim.config.schema import register
     from flagsim.dynamics.integrators import make_stepper
     from flagsim.dynamics.rhs import Model, State
 
     data = np.load(path)
-    register()
-    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
-        overrides = [*data["overrides"].tolist(), "resolution=quick", "tracers.count=0"]
-        cfg = to_config(OmegaConf.to_container(compose("config", overrides), resolve=True))
+    overrides = [*data["overrides"].tolist(), "resolution=quick", "tracers.count=0"]
+    cfg = to_config(OmegaConf.to_container(compose(overrides), resolve=True))
     scene, solver = build_scene_from(cfg), cfg.solver
     model = Model(scene, solver.precision)
     stepper = make_stepper(

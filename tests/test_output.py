@@ -28,7 +28,7 @@ RUN = [
 
 
 def job(run_dir, *extra):
-    return [sys.executable, "-m", "flagsim.cli.main", *RUN, *extra, f"hydra.run.dir={run_dir}"]
+    return [sys.executable, "-m", "flagsim", *RUN, *extra, f"hydra.run.dir={run_dir}"]
 
 
 def test_killed_job_keeps_its_frames_and_resumes_to_the_same_answer(tmp_path):

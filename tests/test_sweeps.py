@@ -9,13 +9,14 @@ import pytest
 import xarray as xr
 
 from flagsim.cli.collect import main as collect
+from flagsim.config import CONF_DIR, compose
 
 
 def sweep(tmp_path, *args):
     cmd = [
         sys.executable,
         "-m",
-        "flagsim.cli.main",
+        "flagsim",
         "-m",
         "experiment=fig10",
         "resolution=quick",
@@ -90,19 +91,31 @@ def test_a_job_that_blows_up_does_not_stop_the_sweep(tmp_path):
     assert table.complete.tolist() == [1, 0]  # the unstable one stopped, the other finished
 
 
-EXPERIMENTS = sorted(p.stem for p in (Path(__file__).parents[1] / "experiments").glob("*.yaml"))
+EXPERIMENTS = sorted(p.stem for p in (CONF_DIR / "experiment").glob("*.yaml"))
 
 
 @pytest.mark.parametrize("name", EXPERIMENTS)
-def test_every_experiment_composes(name, tmp_path):
+def test_every_experiment_composes_into_a_valid_scene(name):
+    """Each experiment, as `flagsim experiment=NAME` composes it, passes the checks and
+    builds its scene at the paper's resolution."""
+    from omegaconf import OmegaConf
+
+    from flagsim.config.build import build_scene_from, to_config
+
+    config = to_config(OmegaConf.to_container(compose([f"experiment={name}"]), resolve=True))
+    assert config.t_end > 0.01  # the experiment's own end, not the default's
+    assert build_scene_from(config).n_nodes >= 303
+
+
+def test_the_command_prints_an_experiments_config(tmp_path):
     p = subprocess.run(
-        [sys.executable, "-m", "flagsim.cli.main", f"experiment={name}", "--cfg", "job"],
+        [sys.executable, "-m", "flagsim", "experiment=fig12", "--cfg", "job"],
         capture_output=True,
         text=True,
         cwd=tmp_path,
     )
     assert p.returncode == 0, p.stderr
-    assert "t_end" in p.stdout
+    assert "layout: central" in p.stdout and "t_end: 1.2" in p.stdout
 
 
 def test_fig11_prints_the_steady_tip_distance_over_2phi_and_the_hook_modulus(tmp_path):

@@ -4,8 +4,9 @@
     python docs/reference/generate.py --check    # exit 1 where a page differs (tests/test_docs.py)
 
 config.md: every key of flagsim/config/schema.py with its type, its default there and under
-the ``flagsim`` command (conf/config.yaml's defaults: the resolution and solver presets),
-and the schema's own comment for it; then every option of the conf/ groups and what it sets.
+the ``flagsim`` command (flagsim/conf/config.yaml's defaults: the resolution and solver
+presets), and the schema's own comment for it; then every option of the flagsim/conf/
+groups and what it sets.
 output.md: every coordinate and variable a result declares (flagsim.simulation.diagnostics.
 FrameSpec: dimensions, units, long names), when each is recorded, and the result's
 attributes (flagsim.run.run_attrs, FrameSpec.attrs, flagsim.simulation.output.run_status).
@@ -26,7 +27,7 @@ from pathlib import Path
 import yaml
 from omegaconf import MISSING, OmegaConf
 
-from flagsim.config import schema
+from flagsim.config import CONF_DIR, compose, schema
 from flagsim.config.build import build_scene_from, flux_disk, to_config
 from flagsim.dynamics.implicit import REMEDY_CAUSES
 from flagsim.dynamics.integrators import INTEGRATORS, make_stepper
@@ -36,7 +37,6 @@ from flagsim.simulation.output import run_status
 
 ROOT = Path(__file__).resolve().parents[2]
 HERE = Path(__file__).resolve().parent
-CONF = ROOT / "conf"
 GROUPS = ("scene", "flagellum", "motor", "polymorph", "fluid", "resolution", "solver", "output")
 HEADER = "<!-- Written by python docs/reference/generate.py: edit the code it reads, not this. -->"
 
@@ -129,13 +129,8 @@ def _has_default(f: dataclasses.Field) -> bool:
 
 
 def command_defaults() -> dict:
-    """The config the ``flagsim`` command runs with no overrides (conf/config.yaml)."""
-    from hydra import compose, initialize_config_dir
-
-    schema.register()
-    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
-        cfg = compose("config")
-    return OmegaConf.to_container(cfg, resolve=True)
+    """The config the ``flagsim`` command runs with no overrides (flagsim/conf/config.yaml)."""
+    return OmegaConf.to_container(compose(), resolve=True)
 
 
 def _lookup(tree: dict, key: str):
@@ -173,7 +168,7 @@ def config_page() -> str:
         "",
         "Every key `flagsim` and `flagsim.simulate` accept, from `flagsim/config/schema.py`:",
         "its type, its default there (what `flagsim.simulate` uses), its default under the",
-        "`flagsim` command where that differs (`conf/config.yaml` composes the `paper`",
+        "`flagsim` command where that differs (`flagsim/conf/config.yaml` composes the `paper`",
         "resolution and the `implicit` solver presets over the schema), and the schema's",
         "comment on it. Units: µm, s, g. A key not listed here, or a value of the wrong type,",
         "stops a run at start-up naming the key; `flagsim.config.build.check` checks the values",
@@ -226,23 +221,24 @@ def _parent(entry) -> str:
 
 
 def presets() -> list[str]:
-    """Every option of the conf/ groups and of experiment=, with what it sets."""
+    """Every option of the flagsim/conf/ groups and of experiment=, with what it sets."""
     out = [
         "## Presets",
         "",
-        "Config groups in `conf/` (`flagsim GROUP=OPTION`; the default option first), and the",
-        "experiments (`flagsim experiment=NAME`, `experiments/NAME.yaml`; `-m` runs its sweep).",
+        "Config groups in `flagsim/conf/` (`flagsim GROUP=OPTION`; the default option first),",
+        "and the experiments (`flagsim experiment=NAME`, `flagsim/conf/experiment/NAME.yaml`;",
+        "`-m` runs its sweep).",
         "",
         "| group | option | sets | about |",
         "|---|---|---|---|",
     ]
     defaults = {
         next(iter(d)).split("/")[-1]: d[next(iter(d))]
-        for d in yaml.safe_load((CONF / "config.yaml").read_text())["defaults"]
+        for d in yaml.safe_load((CONF_DIR / "config.yaml").read_text())["defaults"]
         if isinstance(d, dict)
     }
     for group in (*GROUPS, "experiment", "hydra/launcher"):
-        folder = CONF / group
+        folder = CONF_DIR / group
         files = sorted(folder.glob("*.yaml"), key=lambda p: (p.stem != defaults.get(group), p.stem))
         for path in files:
             data = yaml.safe_load(path.read_text()) or {}

@@ -409,15 +409,11 @@ def _run_state(run: str, state_path: str | None, precision: str | None, override
     from flagsim.run import checkpoint_path
 
     if run.endswith(".npz"):
-        from hydra import compose, initialize_config_dir
+        from flagsim.config import compose
 
-        from flagsim.cli.main import CONF
-        from flagsim.config.schema import register
-
-        register()
-        with np.load(run) as z, initialize_config_dir(config_dir=CONF, version_base="1.3"):
-            run_dt = compose("config", z["overrides"].tolist()).solver.dt
-            stored = compose("config", [*z["overrides"].tolist(), *overrides])
+        with np.load(run) as z:
+            run_dt = compose(z["overrides"].tolist()).solver.dt
+            stored = compose([*z["overrides"].tolist(), *overrides])
         cfg = OmegaConf.to_container(stored, resolve=True)
         state_path = state_path or run
     else:

@@ -1,4 +1,4 @@
-"""The ``flagsim`` command: a Hydra app on conf/config.yaml.
+"""The ``flagsim`` command: a Hydra app on the package's conf/config.yaml.
 
     flagsim scene=single t_end=0.01
     flagsim motor.rate=-100 discretization.ds=0.06
@@ -18,6 +18,7 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from omegaconf import DictConfig, open_dict
 
+from flagsim.config import CONF_DIR
 from flagsim.config.build import ConfigError
 from flagsim.config.schema import register
 from flagsim.run import simulate
@@ -25,10 +26,9 @@ from flagsim.simulation.guard import BlowupError
 
 log = logging.getLogger("flagsim")
 register()
-CONF = str(Path(__file__).resolve().parents[2] / "conf")  # the repository's conf/
 
 
-@hydra.main(version_base="1.3", config_path=CONF, config_name="config")
+@hydra.main(version_base="1.3", config_path=str(CONF_DIR), config_name="config")
 def _app(cfg: DictConfig) -> None:
     hc = HydraConfig.get()
     out = Path(hc.runtime.output_dir) / cfg.output.file

@@ -51,7 +51,11 @@ def to_config(cfg: Config | DictConfig | dict[str, Any] | None = None) -> Config
         if cfg is not None:
             if isinstance(cfg, Config):
                 cfg = OmegaConf.structured(cfg)
-            elif isinstance(cfg, dict):
+            elif isinstance(cfg, DictConfig):
+                # plain data: a key Hydra's +key=value added beside the schema's is then
+                # refused by the merge, naming it, instead of riding along unread
+                cfg = OmegaConf.to_container(cfg, resolve=True)
+            else:
                 cfg = _plain(cfg)
             base = OmegaConf.merge(base, cfg)
         config = OmegaConf.to_object(base)

@@ -11,8 +11,10 @@ Construction (motor at the origin, motor axis +z):
    L_f / round(L_f / ds), so that the junction is a node;
 2. node triads: identity on the hook, the Frenet frame (D^1 normal, D^2 binormal, D^3
    tangent) of the curve on the filament, so the strain is (0, kappa, tau) where it is
-   helical; the two agree at the hook-filament junction (normal = +x there).  A straight
-   filament (radius 0) keeps the hook's frame, turned about the axis by its intrinsic twist;
+   helical; the two agree at the hook-filament junction (normal = +x there).  Past an
+   inflection of the ramp (a nearly straight helix) the normal and binormal are reversed,
+   so the triads stay continuous (:func:`_continue_normals`).  A straight filament
+   (radius 0) keeps the hook's frame, turned about the axis by its intrinsic twist;
 3. positions by X_{k+1} = X_k + ds_k D^3_{k+1/2}: zero shear and stretch by construction;
 4. intrinsic strain = the discrete strain of these triads.
 
@@ -118,6 +120,7 @@ def reference_rod(
         B = np.cross(d1, d2)
         B /= np.linalg.norm(B, axis=1, keepdims=True)
         D[on_filament] = np.stack([np.cross(B, T), B, T], axis=1)
+        _continue_normals(D, on_filament.argmax())
 
     seg = np.arange(nseg)
     Dh = half_frames(D, seg)
@@ -129,6 +132,24 @@ def reference_rod(
     strains(X, D, seg, ds, omega0, sigma)
     n_hook = int(np.count_nonzero(0.5 * (s[:-1] + s[1:]) < hook_length))
     return ReferenceRod(X=X, D=D, s=s, omega0=omega0, ds=ds, n_hook=n_hook)
+
+
+def _continue_normals(D: np.ndarray, first: int) -> None:
+    """Flip the normal and binormal (D^1, D^2) of the Frenet triads D[first:] wherever the
+    normal turns by more than 90 deg from one node to the next, in place.
+
+    Where the curvature passes through zero, at an inflection, the Frenet normal reverses.
+    A helix whose ramp bends it more than its own helical turn does (a nearly straight one:
+    pitch 1000 um, say) has one inside the ramp, and there its triads would turn by nearly
+    180 deg within one segment, where the discrete strain changes branch.  Reversing both
+    keeps the triads right-handed, D^3 the tangent and the curve's curvature and torsion;
+    only the sign of the bending strain follows the side the normal is on.  The Table I
+    forms have no inflection: their triads are the Frenet frames untouched."""
+    if first < 1:
+        return
+    normals = D[first - 1 :, 0]  # from the hook's last node on (its D^1 is +x)
+    reversed_ = np.cumsum(np.einsum("ki,ki->k", normals[1:], normals[:-1]) < 0) % 2 == 1
+    D[first:][reversed_, :2] *= -1.0
 
 
 def segment_turns(D: np.ndarray, seg: np.ndarray) -> np.ndarray:

@@ -15,7 +15,7 @@ defaults:
   - output: default
   - resolution: paper
   - solver: implicit  # after the resolution: solver=euler sets its own step
-  - optional experiment: null  # last: an experiment may set anything
+  - experiment: null  # last: an experiment may set anything (a name not in experiment/ is refused)
   - override hydra/launcher: parallel
 
 t_end: 0.01  # s
