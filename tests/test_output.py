@@ -5,6 +5,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -397,3 +398,27 @@ def test_a_run_branched_from_another_ends_where_its_own_config_run_from_the_star
         flagsim.simulate({**both, "branch_from": str(source)})
     with pytest.raises(ConfigError, match="no result with a checkpoint"):
         flagsim.simulate({**both, "branch_from": str(tmp_path)}, output=tmp_path / "z.h5")
+
+
+ARCHIVED = sorted((Path(__file__).parents[1] / "experiments" / "runs").glob("*/result.ckpt.npz"))
+
+
+@pytest.mark.parametrize("ckpt", ARCHIVED, ids=[p.parent.name for p in ARCHIVED])
+def test_every_archived_checkpoint_loads_as_the_state_of_its_runs_last_frame(ckpt):
+    """experiments/runs/*: each checkpoint is a Checkpoint of its run's scene at the run's
+    last frame, with the stepper's memory (resuming them repeats the run: the config is
+    compared first, docs/how-to/resume-and-branch.md)."""
+    from omegaconf import OmegaConf
+
+    from flagsim.config.build import build_scene_from, to_config
+    from flagsim.simulation.checkpoint import Checkpoint
+
+    point = Checkpoint.load(ckpt)
+    with xr.open_dataset(ckpt.with_name("result.h5"), engine="h5netcdf") as ds:
+        config = to_config(OmegaConf.create(ds.attrs["config"]))
+        t_last = float(ds.time[-1])
+    scene = build_scene_from(config)
+    assert point.X.shape == (scene.n_nodes, 3) and point.D.shape == (scene.n_nodes, 3, 3)
+    assert point.P.shape == scene.tracers0.shape
+    assert point.step * config.solver.dt == pytest.approx(t_last, abs=1e-9)
+    assert {"h", "accepted", "factorizations"} <= set(point.stepper)

@@ -7,8 +7,9 @@ config.md: every key of flagsim/config/schema.py with its type, its default ther
 the ``flagsim`` command (flagsim/conf/config.yaml's defaults: the resolution and solver
 presets), and the schema's own comment for it; then every option of the flagsim/conf/
 groups and what it sets.
-output.md: every coordinate and variable a result declares (flagsim.simulation.diagnostics.
-FrameSpec: dimensions, units, long names), when each is recorded, and the result's
+output.md: every coordinate of a result (FrameSpec.coords) and every variable it may
+record as flagsim.simulation.diagnostics.OUTPUTS declares it (dimensions, type, units,
+meaning, how it is computed and taken in time, when it is recorded), and the result's
 attributes (flagsim.run.run_attrs, FrameSpec.attrs, flagsim.simulation.output.run_status).
 """
 
@@ -32,7 +33,7 @@ from flagsim.config.build import build_scene_from, flux_disk, to_config
 from flagsim.dynamics.implicit import REMEDY_CAUSES
 from flagsim.dynamics.integrators import INTEGRATORS, make_stepper
 from flagsim.run import run_attrs
-from flagsim.simulation.diagnostics import STEPPER_COUNTS, FrameSpec
+from flagsim.simulation.diagnostics import OUTPUTS, FrameSpec, stepper_counts
 from flagsim.simulation.output import run_status
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -171,8 +172,9 @@ def config_page() -> str:
         "`flagsim` command where that differs (`flagsim/conf/config.yaml` composes the `paper`",
         "resolution and the `implicit` solver presets over the schema), and the schema's",
         "comment on it. Units: µm, s, g. A key not listed here, or a value of the wrong type,",
-        "stops a run at start-up naming the key; `flagsim.config.build.check` checks the values",
-        "further. Set a key on the command line (`flagsim solver.dt=2.5e-6`) or in a dict",
+        "stops a run at start-up naming the key; each section of the schema checks its values",
+        "further (its `problems()`). Set a key on the command line (`flagsim solver.dt=2.5e-6`)",
+        "or in a dict",
         "(`flagsim.simulate({'solver': {'dt': 2.5e-6}})`); `flagsim --cfg job` prints the",
         "resolved config.",
         "",
@@ -256,16 +258,6 @@ def presets() -> list[str]:
 
 # -- output variables ----------------------------------------------------------------------
 
-# what makes a result record a variable, and the config that shows it
-WHEN = {
-    "flux_mean": ("output.flux.average_every is not null (the default)", {}),
-    "D": ("output.triads=true", {"output": {"triads": True}}),
-    "contact_force": ("more than one flagellum", {"scene": {"layout": "parallel"}}),
-    "polymorph": ("a polymorph schedule", {"polymorph": {"start": 0.05}}),
-    "tracers": ("tracers.count > 0 or tracers.points", {"tracers": {"count": 2}}),
-    "flux_by_radius": ("output.flux.radii=[...]", {"output": {"flux": {"radii": [2.0]}}}),
-}
-
 ATTRIBUTES = {
     "config": "the resolved config, YAML (a resume or branch compares against it)",
     "git_revision": "the source tree's git revision, -dirty if modified, or unknown",
@@ -311,16 +303,8 @@ def _spec(overrides: dict) -> tuple[FrameSpec, object, object]:
     return spec, config, scene
 
 
-def recorded_variables() -> tuple[dict, dict, set[str]]:
-    """(every variable FrameSpec can declare, its coordinates, the ones every result has)."""
-    bare = {"solver": {"integrator": "euler"}, "output": {"flux": {"average_every": None}}}
-    base = set(_spec(bare)[0].variables())
-    variables, coords = {}, {}
-    for _, overrides in [("", {}), *WHEN.values(), ("", {"solver": {"integrator": "adaptive"}})]:
-        spec = _spec(overrides)[0]
-        variables |= spec.variables()
-        coords |= spec.coords()
-    return variables, coords, base
+# a config whose results record every coordinate there is
+EVERYTHING = {"scene": {"layout": "parallel"}, "output": {"flux": {"radii": [2.0]}}}
 
 
 def result_attributes() -> list[str]:
@@ -333,7 +317,7 @@ def result_attributes() -> list[str]:
 
 
 def output_page() -> str:
-    variables, coords, base = recorded_variables()
+    coords = _spec(EVERYTHING)[0].coords()
     out = [
         HEADER,
         "",
@@ -343,7 +327,8 @@ def output_page() -> str:
         "into its job directory, with `result.ckpt.npz` (the checkpoint a resume starts from)",
         "and `flagsim.log`. Every frame (`output.every`) appends one entry along `time` to each",
         "variable below; per-flagellum arrays are padded to the longest flagellum with NaN",
-        "(integers: -1). The declarations are `flagsim.simulation.diagnostics.FrameSpec`'s.",
+        "(integers: -1). The declarations are `flagsim.simulation.diagnostics.OUTPUTS`, which",
+        "the writer reads too.",
         "",
         "## Coordinates",
         "",
@@ -362,23 +347,21 @@ def output_page() -> str:
         "",
         "## Variables",
         "",
-        "| name | dimensions | type | units | meaning | recorded |",
-        "|---|---|---|---|---|---|",
+        "| name | dimensions | type | units | meaning | computed | in time | recorded |",
+        "|---|---|---|---|---|---|---|---|",
     ]
-    counted = {}
+    counting = {}  # stepper attribute -> the integrators whose steppers keep it
     for integrator in INTEGRATORS:
-        stepper = make_stepper(integrator, 0.1, 1e-4, 5e-6)
-        for key, (name, *_) in STEPPER_COUNTS.items():
-            if hasattr(stepper, key):
-                counted.setdefault(name, []).append(integrator)
-    for name, (dims, dtype, attrs) in variables.items():
-        if name in counted:
-            when = "solver.integrator=" + " or ".join(counted[name])
-        else:
-            when = "always" if name in base else WHEN[name][0]
+        for key in stepper_counts(make_stepper(integrator, 0.1, 1e-4, 5e-6)):
+            counting.setdefault(key, []).append(integrator)
+    for o in OUTPUTS:
+        when = o.recorded
+        if o.counter is not None:
+            when = "solver.integrator=" + " or ".join(counting[o.counter])
+        cells = (o.long_name, o.method, o.time, when)
         out.append(
-            f"| `{name}` | (time{''.join(', ' + d for d in dims)}) | {dtype} | "
-            f"{attrs.get('units', '–')} | {_escape(attrs.get('long_name', ''))} | {when} |"
+            f"| `{o.name}` | (time{''.join(', ' + d for d in o.dims)}) | {o.dtype} | "
+            f"{o.units or '–'} | " + " | ".join(_escape(c) for c in cells) + " |"
         )
     out += ["", "## Attributes", "", "| name | meaning |", "|---|---|"]
     out += [f"| `{name}` | {_escape(ATTRIBUTES[name])} |" for name in result_attributes()]

@@ -1,19 +1,27 @@
 """Typed configuration schema (registered with Hydra's ConfigStore).
 
 Every field has a type, a default from the paper (Table II) and its unit, so a misspelt key
-or a wrong type fails at start-up naming the key.  Values are checked further by
-:func:`flagsim.config.build.check`.  Units: um, s, g.
+or a wrong type fails at start-up naming the key.  Each section checks its own values
+(its ``problems()``: messages naming the key), :meth:`Config.problems` those that span
+sections.  Units: um, s, g.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING
 
+from flagsim.config.checks import nonzero_vector, positive, vector
+from flagsim.config.layouts import LAYOUTS
+from flagsim.dynamics.integrators import INTEGRATORS
+from flagsim.model.polymorph import TABLE_I, Form
 from flagsim.simulation.stops import BUNDLE_UM
+
+FORM_KEYS = ("pitch", "radius", "handedness")
 
 
 @dataclass
@@ -26,6 +34,10 @@ class FilamentConfig:
     stretch: float = 0.8  # b_3, g um/s^2
     ramp: float = 2.0  # c of Eq. (2): helical radius ramps as R(1 - exp(-c (s - L_h)^2)), 1/um^2
 
+    def problems(self) -> list[str]:
+        keys = ("length", "bend", "twist", "shear", "stretch", "ramp")
+        return [m for k in keys for m in positive(f"flagellum.filament.{k}", getattr(self, k))]
+
 
 @dataclass
 class HookConfig:
@@ -33,11 +45,24 @@ class HookConfig:
     bend_ratio: float = 0.05  # hook bending modulus / filament's (paper: 1/20)
     twist_ratio: float = 1.0  # hook twist modulus / filament's (paper: 1)
 
+    def problems(self) -> list[str]:
+        keys = ("length", "bend_ratio", "twist_ratio")
+        return [m for k in keys for m in positive(f"flagellum.hook.{k}", getattr(self, k))]
+
 
 @dataclass
 class FlagellumConfig:
     filament: FilamentConfig = field(default_factory=FilamentConfig)
     hook: HookConfig = field(default_factory=HookConfig)
+
+    def problems(self) -> list[str]:
+        out = self.filament.problems() + self.hook.problems()
+        if self.hook.length >= self.filament.length:
+            out.append(
+                f"flagellum.hook.length ({self.hook.length} um) must be shorter than "
+                f"flagellum.filament.length ({self.filament.length} um)"
+            )
+        return out
 
 
 @dataclass
@@ -54,9 +79,76 @@ class PolymorphConfig:
     flagella: list[int] | None = None  # indices (from 0) of the flagella that cycle; null: all
     # Extra forms by name, each {pitch: um, radius: um, handedness: -1 | +1}; radius 0 is a
     # straight filament, whose pitch (the period of its intrinsic twist) may be omitted or
-    # .inf: no intrinsic twist.  Checked by flagsim.config.build.check (untyped here so that
-    # a new form can also be given on the command line, +polymorph.forms.NAME={...}).
+    # .inf: no intrinsic twist.  Checked by form_problems (untyped here so that a new form
+    # can also be given on the command line, +polymorph.forms.NAME={...}).
     forms: dict[str, Any] = field(default_factory=dict)
+
+    def form_problems(self) -> list[str]:
+        """What is wrong with the user's forms (the other checks need them well formed)."""
+        return [m for name, f in self.forms.items() for m in _form_problems(name, f)]
+
+    def all_forms(self) -> dict[str, Form]:
+        """Table I plus the user's forms, by name (pitch omitted: .inf)."""
+        custom = {
+            name: Form(
+                name, float(f.get("pitch", math.inf)), float(f["radius"]), int(f["handedness"])
+            )
+            for name, f in self.forms.items()
+        }
+        return {**TABLE_I, **custom}
+
+    @property
+    def scheduled(self) -> bool:
+        return self.start is not None or self.times is not None
+
+    def problems(self, forms: dict[str, Form], n_flagella: int) -> list[str]:
+        out = positive("polymorph.kink_speed", self.kink_speed)
+        out += positive("polymorph.interval", self.interval)
+        for i, name in enumerate(self.sequence):
+            out += known_form(f"polymorph.sequence[{i}]", name, forms)
+        if self.times is not None:
+            if len(self.times) != len(self.sequence):
+                out.append(
+                    f"polymorph.times has {len(self.times)} entries for {len(self.sequence)} "
+                    "forms in polymorph.sequence"
+                )
+            if list(self.times) != sorted(self.times):
+                out.append(f"polymorph.times must increase, got {list(self.times)}")
+        for i in self.flagella or []:
+            if not 0 <= i < n_flagella:
+                out.append(
+                    f"polymorph.flagella: index {i} is not one of the {n_flagella} flagella "
+                    "(from 0)"
+                )
+        return out
+
+
+def known_form(key: str, name: str, forms: dict[str, Form]) -> list[str]:
+    if name in forms:
+        return []
+    return [f"{key}: unknown form {name!r}; known: {', '.join(forms)}"]
+
+
+def _form_problems(name: str, f: Any) -> list[str]:
+    key = f"polymorph.forms.{name}"
+    if not isinstance(f, dict):
+        return [f"{key} must be a mapping {{pitch, radius, handedness}}, got {f!r}"]
+    out = [
+        f"{key}: unknown key {k!r}; a form has {', '.join(FORM_KEYS)}"
+        for k in sorted(set(f) - set(FORM_KEYS))
+    ]
+    out += [f"{key}.{k} is missing" for k in ("radius", "handedness") if k not in f]
+    radius, pitch = f.get("radius", 0.0), f.get("pitch", math.inf)
+    numbers = all(isinstance(v, int | float) and not isinstance(v, bool) for v in (radius, pitch))
+    if not numbers or not (math.isfinite(radius) and radius >= 0):
+        out.append(f"{key}.radius must be a number >= 0 (0: straight), got {radius!r}")
+    elif not pitch > 0:
+        out.append(f"{key}.pitch must be a positive number (or .inf), got {pitch!r}")
+    elif radius > 0 and not math.isfinite(pitch):
+        out.append(f"{key}.pitch must be finite for a helix (radius {radius} um > 0)")
+    if f.get("handedness", -1) not in (-1, 1):
+        out.append(f"{key}.handedness must be -1 or +1, got {f['handedness']!r}")
+    return out
 
 
 @dataclass
@@ -81,6 +173,22 @@ class MotorConfig:
     follow_polymorph: bool = True
     schedule: list[MotorStepConfig] = field(default_factory=list)
 
+    def problems(self) -> list[str]:
+        out = []
+        if not (math.isfinite(self.body_radius) and self.body_radius >= 0):
+            out.append(f"motor.body_radius must be >= 0 um, got {self.body_radius!r}")
+        elif self.body_radius > 0 and not self.tether_reaction_on_fluid:
+            out.append(
+                "motor.body_radius puts the tether's reaction into the fluid at a cell body, "
+                "but motor.tether_reaction_on_fluid=false keeps it out: set one of them"
+            )
+        if not math.isfinite(self.rate):
+            out.append(f"motor.rate must be finite, got {self.rate!r}")
+        times = [st.time for st in self.schedule]
+        if times != sorted(times):
+            out.append(f"motor.schedule times must increase, got {times}")
+        return out
+
 
 @dataclass
 class FlagellumSlot:
@@ -93,6 +201,23 @@ class FlagellumSlot:
     hook_length: float | None = None  # um
     hook_bend_ratio: float | None = None
     rate: float | None = None  # Hz
+
+    def problems(self, key: str, listed: bool, forms: dict, flagellum: FlagellumConfig):
+        """``key``: scene.flagella[i]; ``listed``: the layout is list (it needs a position and
+        an axis); ``flagellum``: the shared lengths it may override."""
+        out = vector(f"{key}.position", self.position) + nonzero_vector(f"{key}.axis", self.axis)
+        if listed and (self.position is None or self.axis is None):
+            out.append(f"{key} needs a position and an axis with layout = list")
+        if self.form is not None:
+            out += known_form(f"{key}.form", self.form, forms)
+        for name in ("filament_length", "hook_length", "hook_bend_ratio"):
+            if getattr(self, name) is not None:
+                out += positive(f"{key}.{name}", getattr(self, name))
+        h = self.hook_length if self.hook_length is not None else flagellum.hook.length
+        L = self.filament_length if self.filament_length is not None else flagellum.filament.length
+        if h >= L:
+            out.append(f"{key}: hook ({h} um) must be shorter than the filament ({L} um)")
+        return out
 
 
 @dataclass
@@ -110,11 +235,37 @@ class SceneConfig:
     tip_distance: float = 2.45  # central: initial distance of each outer tip to the central one, um
     flagella: list[FlagellumSlot] = field(default_factory=list)
 
+    def count(self) -> int:
+        """How many flagella the layout places."""
+        layout = LAYOUTS.get(self.layout)
+        return layout.count(self) if layout is not None else len(self.flagella)
+
+    def problems(self, forms: dict[str, Form], flagellum: FlagellumConfig) -> list[str]:
+        layout = LAYOUTS.get(self.layout)
+        if layout is None:
+            out = [f"scene.layout: unknown layout {self.layout!r}; known: {', '.join(LAYOUTS)}"]
+        else:
+            out = layout.problems(self)
+        n = self.count()
+        if self.layout != "list" and len(self.flagella) > n:
+            out.append(
+                f"scene.flagella has {len(self.flagella)} entries but layout {self.layout!r} "
+                f"places {n}"
+            )
+        for i, slot in enumerate(self.flagella):
+            out += slot.problems(f"scene.flagella[{i}]", self.layout == "list", forms, flagellum)
+        return out
+
 
 @dataclass
 class ContactConfig:
     stiffness: float = 100.0  # C_s, g/s^2
     distance: float = 0.08  # D_m, um
+
+    def problems(self) -> list[str]:
+        return positive("contact.stiffness", self.stiffness) + positive(
+            "contact.distance", self.distance
+        )
 
 
 @dataclass
@@ -129,11 +280,21 @@ class TracerConfig:
     seed: int = 0
     points: list[list[float]] | None = None  # um
 
+    def problems(self) -> list[str]:
+        out = [] if self.count >= 0 else [f"tracers.count must be >= 0, got {self.count}"]
+        out += positive("tracers.radius", self.radius)
+        for i, p in enumerate(self.points or []):
+            out += vector(f"tracers.points[{i}]", p)
+        return out
+
 
 @dataclass
 class FluidConfig:
     viscosity: float = 1.0e-6  # mu, g/(um s) (water)
     drag: float = 1.0 / 120.0  # alpha of Eq. (17), g/(um s)
+
+    def problems(self) -> list[str]:
+        return positive("fluid.viscosity", self.viscosity) + positive("fluid.drag", self.drag)
 
 
 @dataclass
@@ -144,6 +305,24 @@ class DiscretizationConfig:
     # point spacing on the hook, um (null: ds).  Lets a coarse filament keep the paper's hook
     # of two segments (hook_ds 0.03 with ds 0.06: docs/accuracy.md, "The presets")
     hook_ds: float | None = None
+
+    def blob(self) -> float:
+        """eps in um: eps if given, else eps_over_ds * ds."""
+        return self.eps if self.eps is not None else self.eps_over_ds * self.ds
+
+    def problems(self, rod_length: float) -> list[str]:
+        """``rod_length``: hook and filament, um."""
+        out = positive("discretization.ds", self.ds)
+        out += positive("discretization.eps_over_ds", self.eps_over_ds)
+        for key in ("eps", "hook_ds"):
+            if getattr(self, key) is not None:
+                out += positive(f"discretization.{key}", getattr(self, key))
+        if self.ds > 0 and self.ds > 0.5 * rod_length:
+            out.append(
+                f"discretization.ds ({self.ds} um) leaves fewer than two segments on "
+                f"a {rod_length} um flagellum"
+            )
+        return out
 
 
 @dataclass
@@ -179,6 +358,25 @@ class SolverConfig:
     # dt above the estimated stability limit is refused; true runs it anyway, with a warning
     allow_unstable: bool = False
 
+    def problems(self) -> list[str]:
+        out = positive("solver.dt", self.dt)
+        if self.integrator not in INTEGRATORS:
+            out.append(
+                f"solver.integrator: unknown {self.integrator!r}; known: {', '.join(INTEGRATORS)}"
+            )
+        out += positive("solver.tolerance", self.tolerance)
+        if self.block < 2:
+            out.append(f"solver.block must be at least 2 nodes, got {self.block}")
+        if self.refresh < 1:
+            out.append(f"solver.refresh must be at least 1 step, got {self.refresh}")
+        if self.merge < 1:
+            out.append(f"solver.merge must be at least 1 block, got {self.merge}")
+        if self.precision not in ("float64", "float32"):
+            out.append(f"solver.precision: {self.precision!r} is not float64 or float32")
+        if self.backend not in ("auto", "cpu", "cuda"):
+            out.append(f"solver.backend: {self.backend!r} is not auto, cpu or cuda")
+        return out
+
 
 @dataclass
 class FluxConfig:
@@ -196,6 +394,18 @@ class FluxConfig:
     # rounded to a whole divisor of the frame's steps; null: no flux_mean
     average_every: float | None = 2.5e-4
 
+    def problems(self) -> list[str]:
+        out = positive("output.flux.radius", self.radius)
+        for r in self.radii:
+            out += positive("output.flux.radii", r)
+        if self.average_every is not None:
+            out += positive("output.flux.average_every", self.average_every)
+        return (
+            out
+            + vector("output.flux.center", self.center)
+            + nonzero_vector("output.flux.normal", self.normal)
+        )
+
 
 @dataclass
 class OutputConfig:
@@ -207,6 +417,9 @@ class OutputConfig:
     flux: FluxConfig = field(default_factory=FluxConfig)
     progress: bool | None = None  # progress bar; None: only on an interactive terminal
 
+    def problems(self) -> list[str]:
+        return positive("output.every", self.every) + self.flux.problems()
+
 
 @dataclass
 class StopConfig:
@@ -217,6 +430,10 @@ class StopConfig:
     bundled_for: float | None = None
     # um: a bundle is complete when every pair of tips is this close (docs/reference/metrics.md)
     bundle_distance: float = BUNDLE_UM
+
+    def problems(self) -> list[str]:
+        out = [] if self.bundled_for is None else positive("stop.bundled_for", self.bundled_for)
+        return out + positive("stop.bundle_distance", self.bundle_distance)
 
 
 @dataclass
@@ -238,6 +455,40 @@ class Config:
     # one repeats up to there: only schedules that begin after it may differ
     # (docs/how-to/resume-and-branch.md)
     branch_from: str | None = None
+
+    def problems(self) -> list[str]:
+        """Every value that cannot make a valid run, the user's forms first: the other
+        checks need them well formed."""
+        out = self.flagellum.problems() + self.polymorph.form_problems()
+        if out:
+            return out
+        forms = self.polymorph.all_forms()
+        rest = self.flagellum.filament.form
+        out += known_form("flagellum.filament.form", rest, forms)
+        if self.polymorph.scheduled and rest in forms and forms[rest].radius == 0:
+            out.append(
+                f"polymorph: a schedule scales the rest form's curvature, but the rest form "
+                f"{rest!r} (flagellum.filament.form) is straight; start from a helical form"
+            )
+        out += self.motor.problems()
+        out += self.scene.problems(forms, self.flagellum)
+        out += self.polymorph.problems(forms, self.scene.count())
+        out += self.contact.problems() + self.tracers.problems() + self.fluid.problems()
+        rod = self.flagellum.filament.length + self.flagellum.hook.length
+        out += self.discretization.problems(rod)
+        eps = self.discretization.blob()
+        if 0 < self.motor.body_radius < eps:
+            out.append(
+                f"motor.body_radius ({self.motor.body_radius} um) is smaller than the blob "
+                f"(eps = {eps:.3g} um): a body smaller than the blob of the nodes it carries "
+                "is not resolved (under a 0.8 um blob a 0.5 um body blew up at every step "
+                "tried; docs/modelling.md, 'A cell body'): use motor.body_radius >= "
+                f"{eps:.3g} or a smaller blob (discretization.eps_over_ds)"
+            )
+        out += self.solver.problems()
+        if not (math.isfinite(self.t_end) and self.t_end >= 0):
+            out.append(f"t_end must be a non-negative number of seconds, got {self.t_end!r}")
+        return out + self.output.problems() + self.stop.problems()
 
 
 def register() -> None:

@@ -2,12 +2,15 @@
 
 :class:`NetCDFWriter` appends each frame to a netCDF4/HDF5 file along an unlimited
 ``time`` dimension and flushes every ``flush_every`` frames, so a killed run leaves a
-readable file with every flushed frame.  :class:`MemoryWriter` keeps frames in memory.
+readable file with every flushed frame; after each flush it tells its listeners (the
+:class:`~flagsim.simulation.checkpoint.Checkpointer`).  :class:`MemoryWriter` keeps
+frames in memory.
 """
 
 from __future__ import annotations
 
 import shutil
+from collections.abc import Callable, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -17,7 +20,8 @@ import numpy as np
 import xarray as xr
 
 from flagsim.dynamics.implicit import REMEDY_CAUSES
-from flagsim.simulation.diagnostics import FrameSpec
+from flagsim.simulation.checkpoint import Checkpoint, save_checkpoint
+from flagsim.simulation.diagnostics import FrameSpec, stepper_counts
 
 TIME_ATTRS = {"units": "s", "long_name": "simulated time"}
 
@@ -75,8 +79,9 @@ class NetCDFWriter:
     """Append every ``every``-th frame to ``path``, in batches of ``flush_every`` frames.
 
     Each batch is written to a copy that then replaces the file, so a run killed at any
-    moment leaves a readable file holding every frame of the batches written so far.  With
-    ``checkpoint`` the state is saved there after each batch, so a resumed run continues
+    moment leaves a readable file holding every frame of the batches written so far.  After
+    each batch every one of ``after_flush`` is called with the simulation and the batch's
+    last frame time (s): a checkpointer saves the state there, so a resumed run continues
     from the last frame on file.  ``resume_from`` (s): reopen an existing file, drop its
     frames from that time on (they are recomputed) and append after them.
     """
@@ -88,14 +93,14 @@ class NetCDFWriter:
         spec: FrameSpec,
         attrs: dict,
         flush_every: int = 10,
-        checkpoint: str | Path | None = None,
+        after_flush: Sequence[Callable[[object, float], None]] = (),
         resume_from: float | None = None,
     ):
         self.every = every
         self.spec = spec
         self.path = Path(path)
         self.flush_every = max(1, flush_every)
-        self.checkpoint = None if checkpoint is None else Path(checkpoint)
+        self.after_flush = list(after_flush)
         self._pending: list[tuple[float, dict[str, np.ndarray]]] = []
         if resume_from is None:
             self.path.parent.mkdir(parents=True, exist_ok=True)
@@ -137,7 +142,7 @@ class NetCDFWriter:
             self.flush(sim)
 
     def flush(self, sim, status: dict | None = None) -> None:
-        """Write the pending frames (and ``status`` attributes), then the checkpoint."""
+        """Write the pending frames (and ``status`` attributes), then tell ``after_flush``."""
         with _update(self.path) as f:
             if self._pending:
                 n0, self._n = self._n, self._n + len(self._pending)
@@ -149,9 +154,9 @@ class NetCDFWriter:
             if "stop_reason" not in status and "stop_reason" in f.attrs:
                 del f.attrs["stop_reason"]  # a resumed run is no longer stopped
             f.attrs.update(status)
-        if self.checkpoint is not None and self._pending:
-            frame = self.spec.average.memory() if self.spec.average is not None else {}
-            save_checkpoint(self.checkpoint, sim, self._pending[-1][0], frame)
+        if self._pending:
+            for listener in self.after_flush:
+                listener(sim, self._pending[-1][0])
         self._pending = []
 
     def finish(self, sim) -> None:
@@ -174,35 +179,15 @@ def _create_variable(f, name: str, dims: tuple, dtype: str, vattrs: dict, sizes:
     var.attrs.update(vattrs)
 
 
-def save_checkpoint(path: Path, sim, t_frame: float, frame: dict | None = None) -> None:
-    """The state at the last written frame (written atomically: a kill leaves the old one),
-    with what the stepper remembers between steps (its ``memory()``: an adaptive stepper's
-    next substep, say) and what that frame's diagnostics need to be recomputed (``frame``:
-    :meth:`FluxAverage.memory`), so that a resumed run repeats the uninterrupted one."""
-    if t_frame != sim.t:
-        return  # the state in hand is not the frame's: keep the previous checkpoint
-    tmp = path.with_suffix(".tmp.npz")
-    st = sim.state
-    memory = sim.stepper.memory() if hasattr(sim.stepper, "memory") else {}
-    stepper = {f"stepper_{k}": v for k, v in memory.items()}
-    kept = {f"frame_{k}": v for k, v in (frame or {}).items()}
-    np.savez(tmp, step=sim.step, X=st.X, D=st.D, P=st.P, **stepper, **kept)
-    tmp.replace(path)
+# tests/test_implicit.py saves and loads a checkpoint through these two names:
+# save_checkpoint (flagsim.simulation.checkpoint's) and load_checkpoint
+__all__ = ["MemoryWriter", "NetCDFWriter", "load_checkpoint", "run_status", "save_checkpoint"]
 
 
-def load_frame_memory(path: Path) -> dict[str, np.ndarray]:
-    """What :func:`save_checkpoint` kept for its frame's diagnostics (empty before there was)."""
-    with np.load(path) as z:
-        return {k.removeprefix("frame_"): z[k] for k in z.files if k.startswith("frame_")}
-
-
-def load_checkpoint(path: Path):
-    """(step, X, D, P, stepper memory) saved by :func:`save_checkpoint`."""
-    with np.load(path) as z:
-        memory = {k.removeprefix("stepper_"): z[k] for k in z.files if k.startswith("stepper_")}
-        if "h" in z.files and np.isfinite(z["h"]):  # written before steppers had a memory
-            memory["h"] = z["h"]
-        return int(z["step"]), z["X"], z["D"], z["P"], memory
+def load_checkpoint(path: Path) -> tuple:
+    """(step, X, D, P, stepper memory) of :meth:`Checkpoint.load`."""
+    c = Checkpoint.load(path)
+    return c.step, c.X, c.D, c.P, c.stepper
 
 
 def run_status(sim) -> dict:
@@ -213,12 +198,13 @@ def run_status(sim) -> dict:
         "t_reached_s": sim.t,
         "complete": int(sim.step == sim.n_steps),
     }
+    counts = stepper_counts(sim.stepper)
     for key in ("accepted", "rejected"):
-        if hasattr(sim.stepper, key):
-            status[f"substeps_{key}"] = getattr(sim.stepper, key)
-    if hasattr(sim.stepper, "factorizations"):  # the implicit stepper's refreshes
-        status["factorizations"] = sim.stepper.factorizations
-        for cause, n in zip(REMEDY_CAUSES, sim.stepper.remedies, strict=True):
+        if key in counts:
+            status[f"substeps_{key}"] = counts[key]
+    if "factorizations" in counts:  # the implicit stepper's refreshes
+        status["factorizations"] = counts["factorizations"]
+        for cause, n in zip(REMEDY_CAUSES, counts["remedies"], strict=True):
             status[f"remedies_{cause}"] = int(n)
     if sim.stop_reason:
         status["stop_reason"] = sim.stop_reason

@@ -11,6 +11,7 @@ import numpy as np
 from tqdm import tqdm
 
 from flagsim.dynamics.implicit import REMEDY_CAUSES
+from flagsim.simulation.diagnostics import stepper_counts
 
 
 def interactive() -> bool:
@@ -53,8 +54,9 @@ class ProgressLog:
         self._last = None  # (wall, simulated time, substeps, remedies)
 
     def __call__(self, sim) -> None:
-        now, substeps = time.perf_counter(), getattr(sim.stepper, "accepted", None)
-        remedies = getattr(sim.stepper, "remedies", None)
+        counts = stepper_counts(sim.stepper)
+        now, substeps = time.perf_counter(), counts.get("accepted")
+        remedies = counts.get("remedies")
         remedies = None if remedies is None else remedies.copy()
         if self._last is not None and sim.t > self._last[1]:
             wall, t, before, remedied = self._last
