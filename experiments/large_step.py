@@ -11,7 +11,7 @@ reused and a killed one continues.  The reference is `solver=euler` (forward Eul
 largest distance of any flagellum's tip from the reference's over the output times (every
 1 ms), the mean flux over the run's last half against the reference's, and the wall time of
 the job (as it ran, whatever else the machine was doing: time speed with
-`flagsim-bench speedup`).
+`python benchmarks/run.py speedup`).
 """
 
 from __future__ import annotations

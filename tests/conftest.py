@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import dataclasses
+import importlib
 import os
+import sys
+from pathlib import Path
 
 import numba
 import numpy as np
@@ -39,3 +42,13 @@ def short_rod():
         return build_scene([Flagellum(**kw)], ds=0.1, eps=0.35)
 
     return make
+
+
+BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
+
+
+def benchmark(name: str):
+    """The module benchmarks/NAME.py, as `python benchmarks/run.py NAME` imports it."""
+    if str(BENCHMARKS) not in sys.path:
+        sys.path.insert(0, str(BENCHMARKS))
+    return importlib.import_module(name)

@@ -12,7 +12,7 @@ import xarray as xr
 import flagsim
 from flagsim.analysis import metrics
 from flagsim.analysis.metrics import axis_tilt_deg, summary, suspect_frames
-from flagsim.cli.movie import write_movie
+from flagsim.analysis.movie import write_movie
 
 FIGURES = Path(__file__).resolve().parents[1] / "experiments" / "figures.py"
 

@@ -107,26 +107,23 @@ def test_a_new_form_from_the_command_line_and_from_python(tmp_path):
         flagsim.simulate(bad)
 
 
-def test_step_convergence_refuses_an_output_interval_past_its_span(capsys):
-    from flagsim.cli.bench import main
+def test_step_convergence_refuses_an_output_interval_past_its_span():
+    from flagsim.analysis.probes import step_convergence
 
-    with pytest.raises(SystemExit):
-        main(["step-convergence", "no/run", "--span", "0.002", "--every", "0.005"])
-    assert "longer than --span" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="longer than --span"):
+        step_convergence("no/run", None, 0.002, [1e-5], 0.005)
 
 
-def test_step_convergence_runs_from_a_stored_state_without_its_job_directory(capsys):
+def test_step_convergence_runs_from_a_stored_state_without_its_job_directory():
     """A state shipped with its overrides (tests/data/NAME.npz) is a run of its own for
-    `flagsim-bench step-convergence`: the scene of those overrides (Fig. 10's pair at quick),
-    started at the state's time, with the config changes given after it."""
+    `flagsim-probe step-convergence`: the scene of those overrides (Fig. 10's pair at
+    quick), started at the state's time, with the config changes given after it."""
     from pathlib import Path
 
-    from flagsim.cli.bench import main
+    from flagsim.analysis.probes import step_convergence
 
     state = Path(__file__).parent / "data" / "fig10_quick_bundle.npz"
-    args = ["--span", "2e-5", "--every", "1e-5", "--dts", "1e-5", "5e-6"]
-    main(["step-convergence", str(state), "motor.body_radius=1.0", *args])
-    rows = [r for r in capsys.readouterr().out.splitlines() if r.startswith("| 0.")]
+    rows = step_convergence(state, None, 2e-5, [1e-5, 5e-6], 1e-5, ["motor.body_radius=1.0"])
     t0 = float(np.load(state)["t"])
-    assert len(rows) == 2 and all(float(r.split("|")[1]) == pytest.approx(t0) for r in rows)
-    assert rows[-1].rstrip().endswith("| 0 0 |")  # the finest against itself
+    assert len(rows) == 2 and np.allclose(rows.t0_s, t0, rtol=1e-12)
+    assert list(rows.dt_s) == [1e-5, 5e-6] and rows.tip_vs_finest_um.iloc[-1] == "0 0"

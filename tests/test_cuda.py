@@ -14,7 +14,7 @@ from flagsim.dynamics.rhs import Model, resolve_backend, simulated_cuda
 from flagsim.kernels import stokes
 from flagsim.kernels.stokes_cuda import TILE, CudaSums
 
-from .conftest import COARSE
+from .conftest import COARSE, benchmark
 
 MU = 1.0e-6
 
@@ -104,10 +104,9 @@ def test_model_refuses_an_unknown_backend():
 
 
 def test_kernel_benchmark_times_both_backends_side_by_side():
-    """`flagsim-bench kernel --backend cuda`: the GPU's columns beside the CPU's."""
-    from flagsim.cli.bench import bench_kernel
-
-    (row,) = bench_kernel((40,), repeats=1, backend="cuda")
+    """`python benchmarks/run.py kernel --backend cuda`: the GPU's columns beside the
+    CPU's."""
+    (row,) = benchmark("kernel").run((40,), repeats=1, backend="cuda")
     for key in ("uw_pairs_per_s", "cuda_uw_pairs_per_s", "cuda_uw_float32_pairs_per_s"):
         assert row[key] > 0
     assert row["cuda_over_cpu"] == pytest.approx(row["cuda_uw_pairs_per_s"] / row["uw_pairs_per_s"])

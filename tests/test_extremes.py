@@ -264,7 +264,7 @@ def test_a_strain_growing_a_few_percent_a_substep_is_caught_as_a_creep():
 def test_a_bundles_loads_show_no_sawtooth_between_refreshes():
     """Fig. 10's pair at quick, bundled (0.565 s): with the factorization up to 20 substeps
     old the flux follows the one of a factorization fresh at every substep, which is forward
-    Euler's at a converged 2.5e-8 s to 0.3 um^3/s from this state (`flagsim-bench refresh`,
+    Euler's at a converged 2.5e-8 s to 0.3 um^3/s from this state (`flagsim-probe refresh`,
     docs/accuracy.md).  While nodes in contact kept the lab frame with their rod blocks
     (before the contacts were taken apart from the co-rotated rod operator) their stiff
     strains drifted off the slow manifold as the rods spun: 20 substeps after a refresh the
@@ -296,13 +296,11 @@ def _stored_run_state(name: str, *more: str):
     config overrides (and ``more``) and its stepper's memory, as a checkpoint keeps them.
     A state is read with the point motor (motor.body_radius=0), the model of the runs most
     states come from; a state of a run on a cell body passes its radius in ``more``."""
-    from flagsim.cli.bench import _run_state
+    from flagsim.analysis.probes import run_state
 
     path = Path(__file__).parent / "data" / f"{name}.npz"
-    cfg, model, *_ = _run_state(str(path), None, None, ["motor.body_radius=0", *more])
-    data = np.load(path)
-    memory = {k.removeprefix("stepper_"): data[k] for k in data.files if k.startswith("stepper_")}
-    return data, cfg, model, memory
+    rs = run_state(path, None, None, ["motor.body_radius=0", *more])
+    return np.load(path), rs.config, rs.model, rs.memory
 
 
 def test_a_substep_that_brings_many_shallow_new_contacts_is_rejected():

@@ -126,7 +126,7 @@ def test_a_straight_filament_from_the_config_twirls_on_its_axis():
 
 @pytest.mark.parametrize("on_fluid", [True, False], ids=["point", "anchored"])
 def test_flux_parts_split_the_loads_and_the_point_motor_is_force_free(on_fluid):
-    """`Model.load_parts` (`flagsim-bench flux-disks --by-part`): motor, hook, filament and
+    """`Model.load_parts` (`flagsim-probe flux-disks --by-part`): motor, hook, filament and
     contact loads sum to the whole; with the point motor the tether's reaction makes the
     flagellum force-free (internal forces telescope to the free end), anchored the motor
     node puts nothing in and the filament's thrust is left unbalanced."""

@@ -8,7 +8,7 @@ import pandas as pd
 import pytest
 import xarray as xr
 
-from flagsim.cli.collect import main as collect
+from flagsim.analysis.collect import collect
 from flagsim.config import CONF_DIR, compose
 
 
@@ -30,6 +30,12 @@ def sweep(tmp_path, *args):
     return p
 
 
+def collected(sweep_dir: Path, **read) -> pd.DataFrame:
+    """The sweep's table written to summary.csv, as flagsim-collect writes it, and read."""
+    collect([sweep_dir]).to_csv(sweep_dir / "summary.csv", index=False)
+    return pd.read_csv(sweep_dir / "summary.csv", **read)
+
+
 def test_fig10_sweep_through_joblib_becomes_the_bundling_table(tmp_path):
     p = sweep(tmp_path)
     assert "Joblib" in p.stdout + p.stderr
@@ -37,7 +43,10 @@ def test_fig10_sweep_through_joblib_becomes_the_bundling_table(tmp_path):
     assert len(results) == 12  # 3 hook lengths x 4 hook moduli
     with xr.open_dataset(results[0], engine="h5netcdf") as ds:
         assert ds.sizes["flagellum"] == 2 and ds.attrs["complete"] == 1
-    collect([str(tmp_path)])
+    p = subprocess.run(
+        [sys.executable, "-m", "flagsim.cli.collect", str(tmp_path)], capture_output=True, text=True
+    )
+    assert "12 jobs" in p.stdout, p.stderr
     table = pd.read_csv(tmp_path / "summary.csv")
     assert len(table) == 12
     grid = table[["flagellum.hook.length", "flagellum.hook.bend_ratio"]]
@@ -86,8 +95,7 @@ def test_a_job_that_blows_up_does_not_stop_the_sweep(tmp_path):
         "flagellum.hook.length=0.06",
         "flagellum.hook.bend_ratio=0.05",
     )
-    collect([str(tmp_path)])
-    table = pd.read_csv(tmp_path / "summary.csv").sort_values("solver.dt")
+    table = collected(tmp_path).sort_values("solver.dt")
     assert table.complete.tolist() == [1, 0]  # the unstable one stopped, the other finished
 
 
@@ -158,8 +166,7 @@ def test_a_sweep_with_a_job_that_wrote_no_frame_yet_is_still_collected(tmp_path)
     for job, frames in (("0", ds), ("1", ds.isel(time=slice(0, 0)))):
         (tmp_path / job).mkdir()
         frames.to_netcdf(tmp_path / job / "result.h5", engine="h5netcdf")
-    collect([str(tmp_path)])
-    table = pd.read_csv(tmp_path / "summary.csv", keep_default_na=False)
+    table = collected(tmp_path, keep_default_na=False)
     assert table.stop_reason.tolist() == ["", "no frames written"]
     assert table.complete.tolist() == [1, 0]
     assert float(table.t_end_s[0]) == pytest.approx(2e-5) and table.t_end_s[1] == ""

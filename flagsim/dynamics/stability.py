@@ -12,8 +12,8 @@ eps the blob, b the largest shear/stretch modulus and a the largest bend/twist m
                     dt < 4 pi mu eps ds / b   (node 1's pull is not balanced in the fluid)
 
 The coefficients fit the edges of a spinning-up 3 um flagellum over 2000 steps (within 10 %
-over ds, eps and the moduli: `flagsim-bench stability`, docs/stability.md).  A 9 um
-flagellum's edge is lower: at ds = 0.06 um, 0.94 of the fit gives bounded garbage, not a
+over ds, eps and the moduli: `python benchmarks/run.py stability`, docs/stability.md).
+A 9 um flagellum's edge is lower: at ds = 0.06 um, 0.94 of the fit gives bounded garbage, not a
 blow-up (docs/stability.md), so the limit enforced is SAFETY = 0.85 of the fit; a 9 um
 flagellum holds at 0.95 of that and not at 1.3 (tests/test_stability.py).  At the paper's
 resolution that is 1.27e-7 s: its 1.25e-7 s is just below.
@@ -53,10 +53,10 @@ def implicit_gain(block: int, ds: float, eps: float) -> float:
     """How many times Euler's limit the implicit stepper with blocks of ``block`` nodes takes.
 
     What counts is the block's length in blobs, x = block ds / eps: the stiff modes are a few
-    eps long (NUMERICS.md).  12 x^2.7, fitted below the edges measured with `flagsim-bench
-    stability --implicit` (docs/stability.md): 3 and 9 um flagella spinning up at the paper's
-    physics with blocks of 4, 8, 16 nodes, and 9 um at ds = 0.06 um; the fit is 0.63-0.83 of
-    every measured edge.
+    eps long (NUMERICS.md).  12 x^2.7, fitted below the edges measured with `python
+    benchmarks/run.py stability --implicit` (docs/stability.md): 3 and 9 um flagella
+    spinning up at the paper's physics with blocks of 4, 8, 16 nodes, and 9 um at ds = 0.06
+    um; the fit is 0.63-0.83 of every measured edge.
     """
     return 12.0 * (block * ds / eps) ** 2.7
 
