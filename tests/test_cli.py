@@ -50,13 +50,14 @@ def test_single_scene_writes_its_dataset(tmp_path):
     "override, message",
     [
         ("t_ned=0.01", "Key 't_ned' not in 'Config'"),
-        ("flagellum.hook.length=-1", "flagellum.hook.length must be a positive number"),
+        ("+t_ned=0.01", "Key 't_ned' not in 'Config'"),
+        ("experiment=fig08", "Available options in 'experiment'"),
         ("flagellum.hook.length=5", "must be shorter than flagellum.filament.length"),
-        ("flagellum.filament.form=curly7", "unknown form 'curly7'"),
-        ("solver.dt=fast", "full_key: solver.dt"),
     ],
 )
 def test_bad_configs_fail_at_start_naming_the_key(tmp_path, override, message):
+    """The command refuses them before it writes anything (every message:
+    tests/test_bad_inputs.py)."""
     p = flagsim_cli(tmp_path, override, *QUICK)
     assert p.returncode != 0
     assert message in p.stderr + p.stdout

@@ -45,6 +45,7 @@ def test_cuda_sums_equal_the_cpu_kernels_in_float64(cloud):
         assert np.abs(got - want).max() <= 1e-12 * np.abs(want).max()
 
 
+@pytest.mark.slow
 def test_cuda_sums_are_single_precision_in_float32(cloud):
     """float32 in, float32 out, within single-precision round-off of the float64 sums."""
     (uw64, u64), _ = both(*cloud, np.float64)
@@ -55,6 +56,7 @@ def test_cuda_sums_are_single_precision_in_float32(cloud):
         assert 1e-9 < error < 1e-5  # not float64 in disguise, and not worse than float32
 
 
+@pytest.mark.slow
 def test_device_buffers_follow_a_change_of_size(cloud):
     """A scene whose tracer count changes between calls gets sums of the new size."""
     x, g, m, p = cloud
@@ -67,6 +69,7 @@ def test_device_buffers_follow_a_change_of_size(cloud):
         assert np.abs(u - want).max(initial=0.0) <= 1e-12 * np.abs(want).max(initial=1.0)
 
 
+@pytest.mark.slow
 def test_a_short_run_on_the_cuda_backend_equals_the_cpu_run():
     """Ten Euler steps of a coarse flagellum with tracers: the same run to round-off."""
     cfg = {**COARSE, "t_end": 1e-5, "output": {"every": 5e-6}}

@@ -152,3 +152,21 @@ def test_every_link_between_pages_resolves():
             if not link.startswith("http") and not (page.parent / link).exists():
                 broken.append(f"{page.relative_to(ROOT)}: {link}")
     assert not broken, broken
+
+
+def test_ci_runs_exactly_the_readmes_set_up_and_test_command():
+    """.ci/run's commands are the README's first code block under "Install and test", and
+    the README names the command of the slow checks, which pyproject.toml's addopts leave
+    out of the default run."""
+    import tomllib
+
+    readme = (ROOT / "README.md").read_text()
+    section = readme.split("## Install and test", 1)[1]
+    block = re.search(r"```bash\n(.*?)```", section, re.S)[1]
+    commands = [line for line in block.splitlines() if line.strip()]
+    ci = (ROOT / ".ci" / "run").read_text().splitlines()
+    ran = [line for line in ci if line.startswith("python ")]
+    assert ran == commands
+    assert "python -m pytest -m slow" in section
+    pytest_ini = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["pytest"]
+    assert "-m 'not slow'" in pytest_ini["ini_options"]["addopts"]

@@ -7,12 +7,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from omegaconf import OmegaConf
 
 import flagsim
 from flagsim.analysis.metrics import hook_angle_deg
 from flagsim.config.build import ConfigError
 from flagsim.simulation.guard import BlowupError
+
+from .conftest import Stored, replay, stored
 
 BASE = {
     "t_end": 0.01,
@@ -44,7 +45,11 @@ def sensible(ds):
         ("long soft hook", {"flagellum": {**L3, "hook": {"length": 0.3, "bend_ratio": 1 / 80}}}),
         ("300 Hz motor", {"flagellum": L3, "motor": {"rate": 300.0}}),
         ("0.5 um filament", {"flagellum": {"filament": {"length": 0.5}}}),
-        ("20 um filament", {"flagellum": {"filament": {"length": 20.0}}, "t_end": 0.003}),
+        pytest.param(
+            "20 um filament",
+            {"flagellum": {"filament": {"length": 20.0}}, "t_end": 0.003},
+            marks=pytest.mark.slow,
+        ),
         (  # anchored: the point motor's reaction, in a blob over the hook, winds the hook's
             # segment 150 deg against the motor by 5 ms (the guard stops it, naming the motor)
             "large blob, eps = 8 ds",
@@ -70,8 +75,10 @@ def sensible(ds):
 )
 @pytest.mark.parametrize(
     "solver",
-    [{"integrator": "euler", "dt": 1e-6}, {"integrator": "implicit", "dt": 1e-5}],
-    ids=["euler", "implicit"],
+    [
+        pytest.param({"integrator": "euler", "dt": 1e-6}, id="euler"),
+        pytest.param({"integrator": "implicit", "dt": 1e-5}, id="implicit", marks=pytest.mark.slow),
+    ],
 )
 def test_extreme_runs_are_sensible(name, cfg, solver):
     ds = flagsim.simulate({**BASE, **cfg, "solver": solver})
@@ -118,6 +125,7 @@ HOOK = 0.4  # um: four segments at ds = 0.1 um
 FILAMENT_BEND = 0.0035  # a, Table II
 
 
+@pytest.mark.slow
 def test_a_long_soft_hook_buckles_past_greenhills_torque():
     """Fig. 10's corner: a hook too long and too soft buckles.  Greenhill's torque decides
     which: below it the hook stays straight and passes the motor's torque to the filament;
@@ -160,32 +168,33 @@ CONTACT_STATES = sorted(
 
 
 @pytest.mark.parametrize("path", CONTACT_STATES, ids=[p.stem for p in CONTACT_STATES])
+@pytest.mark.slow
 def test_every_multi_flagella_experiment_runs_through_first_contact_at_quick(path):
     """Each experiment with several flagella, at `resolution=quick`, from 3 ms before its
     first contact (states made by experiments/contact_states.py, which also ran each one
     past contact) to 2 ms after it: no rejected substep, the contact recorded,
     strains those of a rod (a coarser preset once blew up at first contact)."""
-    from flagsim.config import compose
-    from flagsim.config.build import build_scene_from, to_config
     from flagsim.dynamics.integrators import make_stepper
-    from flagsim.dynamics.rhs import Model, State
 
-    data = np.load(path)
-    overrides = [*data["overrides"].tolist(), "resolution=quick", "tracers.count=0"]
-    cfg = to_config(OmegaConf.to_container(compose(overrides), resolve=True))
-    scene, solver = build_scene_from(cfg), cfg.solver
-    model = Model(scene, solver.precision)
+    run = stored(path.stem, "resolution=quick", "tracers.count=0")
+    model, solver = run.model, run.config.solver
     stepper = make_stepper(
-        solver.integrator, scene.eps, solver.tolerance, solver.dt, solver.block, solver.refresh
+        solver.integrator,
+        model.scene.eps,
+        solver.tolerance,
+        solver.dt,
+        solver.block,
+        solver.refresh,
     )
-    state, t, dt = State(data["X"], data["D"], np.zeros((0, 3))), float(data["t"]), solver.dt
-    touched = 0
-    for _ in range(round((float(data["t_contact"]) + 2e-3 - t) / dt)):
-        state = stepper(model, state, t, dt)
-        t += dt
-        touched = max(touched, model.contact_pairs)
+    touched = []
+
+    def watch(state, t):
+        touched.append(model.contact_pairs)
         assert np.abs(model.sigma).max() < solver.max_strain
-    assert touched > 0 and stepper.rejected == 0
+
+    steps = round((float(run.data["t_contact"]) + 2e-3 - run.t) / solver.dt)
+    state, _ = replay(model, stepper, run.state(), run.t, solver.dt, steps, watch)
+    assert max(touched) > 0 and stepper.rejected == 0
     assert np.isfinite(state.X).all()
 
 
@@ -200,22 +209,18 @@ def test_a_contact_split_between_two_clusters_no_longer_overshoots():
     `test_a_hook_the_point_motor_shears_is_followed_as_eulers_step_follows_it`,
     `test_a_substep_that_pushes_new_points_deep_into_contact_is_rejected`.)"""
     from flagsim.dynamics.implicit import LinearlyImplicit
-    from flagsim.dynamics.rhs import State
 
-    data, cfg, model, memory = _stored_run_state("fig10_quick_overshoot", "resolution=quick")
-    dt = cfg.solver.dt
-    stepper = LinearlyImplicit(block=cfg.solver.block, max_strain_jump=np.inf, max_overlap=1.0)
-    stepper.recall(memory)
-    state, t, largest = State(data["X"], data["D"], np.zeros((0, 3))), float(data["t"]), 0.0
-    rejected = stepper.rejected
-    for _ in range(110):
-        state = stepper(model, state, t, dt)
-        t += dt
-        largest = max(largest, np.abs(model.sigma).max())
+    run = _stored("fig10_quick_overshoot", "resolution=quick")
+    model, solver = run.model, run.config.solver
+    stepper = LinearlyImplicit(block=solver.block, max_strain_jump=np.inf, max_overlap=1.0)
+    stepper.recall(run.memory)
+    rejected, strains = stepper.rejected, []
+    replay(model, stepper, run.state(), run.t, solver.dt, 110, _strain_into(strains, model))
     assert model.contact_pairs > 0 and stepper.rejected == rejected
-    assert largest < 0.025
+    assert max(strains) < 0.025
 
 
+@pytest.mark.slow
 def test_a_strain_astride_two_clusters_no_longer_creeps():
     """Fig. 10's pair at the paper's physics (60 nm hook at a/80, cell body), from its state
     at 0.51575 s: while nodes in contact kept the lab frame and their rod neighbours turned,
@@ -225,19 +230,15 @@ def test_a_strain_astride_two_clusters_no_longer_creeps():
     With the contacts taken apart from the co-rotated rod operator the strain stays a rod's
     with the creep check off and the clusters as they were."""
     from flagsim.dynamics.implicit import LinearlyImplicit
-    from flagsim.dynamics.rhs import State
 
-    data, cfg, model, memory = _stored_run_state("fig10_paper_creep", "motor.body_radius=1.0")
-    dt = cfg.solver.dt
-    stepper = LinearlyImplicit(block=cfg.solver.block, merge=cfg.solver.merge, creep=np.inf)
-    stepper.recall(memory)
-    state, t, largest = State(data["X"], data["D"], np.zeros((0, 3))), float(data["t"]), 0.0
-    for _ in range(150):
-        state = stepper(model, state, t, dt)
-        t += dt
-        largest = max(largest, np.abs(model.sigma).max())
+    run = _stored("fig10_paper_creep", "motor.body_radius=1.0")
+    model, solver = run.model, run.config.solver
+    stepper = LinearlyImplicit(block=solver.block, merge=solver.merge, creep=np.inf)
+    stepper.recall(run.memory)
+    strains = []
+    replay(model, stepper, run.state(), run.t, solver.dt, 150, _strain_into(strains, model))
     assert model.contact_pairs > 0 and stepper.cluster_blocks == 4
-    assert largest < 0.01
+    assert max(strains) < 0.01
 
 
 def test_a_strain_growing_a_few_percent_a_substep_is_caught_as_a_creep():
@@ -261,6 +262,7 @@ def test_a_strain_growing_a_few_percent_a_substep_is_caught_as_a_creep():
     assert not any(caught(0.001 * 1.05 ** np.arange(36)))
 
 
+@pytest.mark.slow
 def test_a_bundles_loads_show_no_sawtooth_between_refreshes():
     """Fig. 10's pair at quick, bundled (0.565 s): with the factorization up to 20 substeps
     old the flux follows the one of a factorization fresh at every substep, which is forward
@@ -271,38 +273,56 @@ def test_a_bundles_loads_show_no_sawtooth_between_refreshes():
     flux read ~4 um^3/s high."""
     from flagsim.config.build import flux_disk
     from flagsim.dynamics.implicit import LinearlyImplicit
-    from flagsim.dynamics.rhs import State
     from flagsim.hydro import disk_flux
 
-    data, cfg, model, memory = _stored_run_state("fig10_quick_bundle", "motor.body_radius=1.0")
-    disk, mu, dt = flux_disk(cfg, model.scene), model.scene.fluid.viscosity, cfg.solver.dt
+    run = _stored("fig10_quick_bundle", "motor.body_radius=1.0")
+    model, solver = run.model, run.config.solver
+    disk, mu = flux_disk(run.config, model.scene), model.scene.fluid.viscosity
     flux = {}
     for refresh in (20, 1):
-        stepper = LinearlyImplicit(block=cfg.solver.block, merge=cfg.solver.merge, refresh=refresh)
-        stepper.recall(memory)
-        state, t = State(data["X"], data["D"], np.zeros((0, 3))), float(data["t"])
+        stepper = LinearlyImplicit(block=solver.block, merge=solver.merge, refresh=refresh)
+        stepper.recall(run.memory)
         flux[refresh] = []
-        for _ in range(20):
-            state = stepper(model, state, t, dt)
-            t += dt
+
+        def measure(state, t, fluxes=flux[refresh]):
             model.energy(state, t)
-            flux[refresh].append(sum(disk_flux(disk, *s, mu) for s in model.sources(state.X)))
+            fluxes.append(sum(disk_flux(disk, *s, mu) for s in model.sources(state.X)))
+
+        replay(model, stepper, run.state(), run.t, solver.dt, 20, measure)
         assert model.contact_pairs > 0
     assert np.abs(np.subtract(flux[20], flux[1])).max() < 0.5
 
 
+def _stored(name: str, *more: str) -> Stored:
+    """tests/data/NAME.npz read with the point motor (motor.body_radius=0), the model of the
+    runs most states come from; a state of a run on a cell body passes its radius in
+    ``more``."""
+    return stored(name, "motor.body_radius=0", *more)
+
+
 def _stored_run_state(name: str, *more: str):
-    """(data, config, model, stepper memory) of tests/data/NAME.npz: a run's state with its
-    config overrides (and ``more``) and its stepper's memory, as a checkpoint keeps them.
-    A state is read with the point motor (motor.body_radius=0), the model of the runs most
-    states come from; a state of a run on a cell body passes its radius in ``more``."""
-    from flagsim.analysis.probes import run_state
-
-    path = Path(__file__).parent / "data" / f"{name}.npz"
-    rs = run_state(path, None, None, ["motor.body_radius=0", *more])
-    return np.load(path), rs.config, rs.model, rs.memory
+    """(data, config, model, stepper memory) of :func:`_stored`."""
+    run = _stored(name, *more)
+    return run.data, run.config, run.model, run.memory
 
 
+def _contact(X: np.ndarray, scene) -> tuple[float, float]:
+    """(the closest distance, um, of two flagella's points within D_m, inf if none; their
+    pairs' summed depths inside D_m, in D_m)."""
+    from flagsim.kernels.contact import close_pairs
+
+    dm = scene.contact.distance
+    pairs = close_pairs(X, scene.owner, dm)
+    d = np.linalg.norm(X[pairs[:, 0]] - X[pairs[:, 1]], axis=1)
+    return float(d.min(initial=np.inf)), float((1 - d / dm).sum())
+
+
+def _strain_into(strains: list, model):
+    """A replay's watch that keeps the largest shear/stretch strain after each step."""
+    return lambda state, t: strains.append(np.abs(model.sigma).max())
+
+
+@pytest.mark.slow
 def test_a_substep_that_brings_many_shallow_new_contacts_is_rejected():
     """Fig. 12 at quick, from its state at 0.4645 s: there one 1e-5 s substep brought 58 new
     point pairs within D_m, none 2 % inside it, but their depths adding to 0.25 D_m (the
@@ -310,27 +330,24 @@ def test_a_substep_that_brings_many_shallow_new_contacts_is_rejected():
     (-158 um^3/s between 30s).  With the overlap check off it happens again; with it the
     substep is rejected and the contact's summed depth stays that of a bundle."""
     from flagsim.dynamics.implicit import REJECTIONS, REMEDY_CAUSES, LinearlyImplicit
-    from flagsim.dynamics.rhs import State
-    from flagsim.kernels.contact import close_pairs
 
-    data, cfg, model, memory = _stored_run_state("fig12_quick_shallow_overshoot")
-    sc, dt = model.scene, cfg.solver.dt
+    run = _stored("fig12_quick_shallow_overshoot")
+    model, solver = run.model, run.config.solver
     summed = {}
     for overlap in (1.0, LinearlyImplicit().max_overlap):  # 1: never too deep
-        stepper = LinearlyImplicit(block=cfg.solver.block, merge=cfg.solver.merge)
+        stepper = LinearlyImplicit(block=solver.block, merge=solver.merge)
         stepper.max_overlap = overlap
-        stepper.recall(memory)
-        state, t = State(data["X"], data["D"], np.zeros((0, 3))), float(data["t"])
+        stepper.recall(run.memory)
         rejected = stepper.rejected
-        summed[overlap] = 0.0
-        for _ in range(10):  # the overshoot comes with the first substep
-            state = stepper(model, state, t, dt)
-            t += dt
-            pairs = close_pairs(state.X, sc.owner, sc.contact.distance)
-            d = np.linalg.norm(state.X[pairs[:, 0]] - state.X[pairs[:, 1]], axis=1)
-            summed[overlap] = max(summed[overlap], (1 - d / sc.contact.distance).sum())
-            if summed[overlap] > 0.2:
-                break  # what follows an overshoot is not this test's
+        depths = [0.0]
+
+        def deepest(state, t, depths=depths):
+            depths.append(_contact(state.X, model.scene)[1])
+            return max(depths) > 0.2  # what follows an overshoot is not this test's
+
+        # the overshoot comes with the first substep
+        replay(model, stepper, run.state(), run.t, solver.dt, 10, deepest)
+        summed[overlap] = max(depths)
         if overlap < 1:
             assert stepper.rejected > rejected
             # each rejection counted once under its cause (progress log, run status)
@@ -341,6 +358,7 @@ def test_a_substep_that_brings_many_shallow_new_contacts_is_rejected():
     assert summed[LinearlyImplicit().max_overlap] < 0.1
 
 
+@pytest.mark.slow
 def test_a_rejected_substeps_shortening_is_brief_and_a_modes_is_held():
     """After the shallow overshoot above is rejected (twice, down to dt/4) the substep
     comes back to dt within ``retry_hold`` substeps at each level (24 steps), the contact's
@@ -348,24 +366,22 @@ def test_a_rejected_substeps_shortening_is_brief_and_a_modes_is_held():
     A mode's shortening is kept under a rejection's, its hold counted through it: restarted
     by each rejection, it never ended in a bundle (Fig. 12 resumed at 1.06 s)."""
     from flagsim.dynamics.implicit import REMEDY_CAUSES, LinearlyImplicit
-    from flagsim.dynamics.rhs import State
-    from flagsim.kernels.contact import close_pairs
 
-    data, cfg, model, memory = _stored_run_state("fig12_quick_shallow_overshoot")
-    sc, dt = model.scene, cfg.solver.dt
+    run = _stored("fig12_quick_shallow_overshoot")
+    model, dt = run.model, run.config.solver.dt
     ends = {}
     for retry_hold in (LinearlyImplicit().retry_hold, LinearlyImplicit().hold):
-        stepper = LinearlyImplicit(block=cfg.solver.block, merge=cfg.solver.merge)
+        stepper = LinearlyImplicit(block=run.config.solver.block, merge=run.config.solver.merge)
         stepper.retry_hold = retry_hold
-        stepper.recall(memory)
-        state, t, depth = State(data["X"], data["D"], np.zeros((0, 3))), float(data["t"]), 0.0
-        for _ in range(24):
-            state = stepper(model, state, t, dt)
-            t += dt
-            pairs = close_pairs(state.X, sc.owner, sc.contact.distance)
-            d = np.linalg.norm(state.X[pairs[:, 0]] - state.X[pairs[:, 1]], axis=1)
-            depth = max(depth, (1 - d / sc.contact.distance).sum())
-        ends[retry_hold] = stepper.h, depth, stepper.remedies[REMEDY_CAUSES.index("overlap")]
+        stepper.recall(run.memory)
+        depths = [0.0]
+
+        def watch(state, t, depths=depths):
+            depths.append(_contact(state.X, model.scene)[1])
+
+        replay(model, stepper, run.state(), run.t, dt, 24, watch)
+        overlaps = stepper.remedies[REMEDY_CAUSES.index("overlap")]
+        ends[retry_hold] = stepper.h, max(depths), overlaps
     (brief, brief_depth, rejected), (held, _, _) = ends.values()
     assert rejected >= 2 and brief == dt and held == dt / 4
     assert brief_depth < 0.1
@@ -396,6 +412,7 @@ def test_a_rejected_substeps_shortening_is_brief_and_a_modes_is_held():
     assert stepper.h == dt
 
 
+@pytest.mark.slow
 def test_a_bundles_new_stretch_of_contact_no_longer_overshoots():
     """Fig. 12's bundle at the paper's physics (point motor), from its state at 1.335 s:
     there one 5 us substep (the 27th step) brought a new stretch of two flagella together,
@@ -409,26 +426,22 @@ def test_a_bundles_new_stretch_of_contact_no_longer_overshoots():
     `test_a_substep_that_pushes_new_points_deep_into_contact_is_rejected`,
     `test_a_substep_that_brings_many_shallow_new_contacts_is_rejected`.)"""
     from flagsim.dynamics.implicit import LinearlyImplicit
-    from flagsim.dynamics.rhs import State
-    from flagsim.kernels.contact import close_pairs
 
-    data, cfg, model, memory = _stored_run_state("fig12_new_contact_overshoot")
-    sc, dt = model.scene, cfg.solver.dt
+    run = _stored("fig12_new_contact_overshoot")
+    model, solver = run.model, run.config.solver
     stepper = LinearlyImplicit(
-        block=cfg.solver.block, merge=cfg.solver.merge, max_overlap=1.0, max_strain_jump=np.inf
+        block=solver.block, merge=solver.merge, max_overlap=1.0, max_strain_jump=np.inf
     )
-    stepper.recall(memory)
-    state, t = State(data["X"], data["D"], np.zeros((0, 3))), float(data["t"])
-    closest = sc.contact.distance
-    for _ in range(32):
-        state = stepper(model, state, t, dt)
-        t += dt
-        pairs = close_pairs(state.X, sc.owner, sc.contact.distance)
-        d = np.linalg.norm(state.X[pairs[:, 0]] - state.X[pairs[:, 1]], axis=1)
-        closest = min(closest, d.min(initial=np.inf))
-    assert stepper.rejected == int(memory["rejected"])
+    stepper.recall(run.memory)
+    closest = [model.scene.contact.distance]
+
+    def watch(state, t):
+        closest.append(_contact(state.X, model.scene)[0])
+
+    replay(model, stepper, run.state(), run.t, solver.dt, 32, watch)
+    assert stepper.rejected == int(run.memory["rejected"])
     assert model.contact_pairs > 100
-    assert closest > 0.99 * sc.contact.distance
+    assert min(closest) > 0.99 * model.scene.contact.distance
 
 
 def test_a_substep_that_pushes_new_points_deep_into_contact_is_rejected():
@@ -459,6 +472,7 @@ def test_a_substep_that_pushes_new_points_deep_into_contact_is_rejected():
     assert not stepper._overlapping(model, touching, moved([0.08], touching))
 
 
+@pytest.mark.slow
 def test_a_coarse_hook_wound_up_against_its_motor_stops_the_run_saying_where():
     """Two flagella 1.2 um apart at ds = 0.1 um (eps = 0.35 um), on point motors: each
     neighbour's flow bends and winds the other's one-segment hook against its motor, the

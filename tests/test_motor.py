@@ -103,6 +103,7 @@ def test_twirling_straight_rod_feels_the_line_rotational_drag(short_rod):
     assert 1.0 < torque["motor_torque"][0] / (zeta_r * omega * s[-1]) < 1.25
 
 
+@pytest.mark.slow
 def test_a_straight_filament_from_the_config_twirls_on_its_axis():
     """radius 0 and no pitch: a straight filament, no intrinsic twist; turned by the motor
     it stays on the axis and the motor delivers about the line's rotational drag."""
@@ -184,8 +185,9 @@ def test_a_cell_body_carries_the_point_motors_reaction_and_keeps_both_free():
     parts = [rs_velocities(state.X, *s, mu) for s in sources]
     u, w = sum(p[0] for p in parts), sum(p[1] for p in parts)
     u_tracers = sum(rs_velocity(state.P, *s, mu) for s in sources)
+    slip = 1.0 / (body.scene.fluid.drag * body.scene.ds_node)[:, None]  # alpha of Eq. (17)
     for got, want in (
-        (V[rest] - body.g[rest] * body._slip[rest], u[rest]),
+        (V[rest] - body.g[rest] * slip[rest], u[rest]),
         (W[rest], w[rest]),
         (U, u_tracers),
     ):

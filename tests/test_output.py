@@ -32,6 +32,7 @@ def job(run_dir, *extra):
     return [sys.executable, "-m", "flagsim", *RUN, *extra, f"hydra.run.dir={run_dir}"]
 
 
+@pytest.mark.slow
 def test_killed_job_keeps_its_frames_and_resumes_to_the_same_answer(tmp_path):
     killed, whole = tmp_path / "killed", tmp_path / "whole"
     p = subprocess.Popen(job(killed), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -67,6 +68,7 @@ def test_killed_job_keeps_its_frames_and_resumes_to_the_same_answer(tmp_path):
         np.testing.assert_array_equal(a.flux_mean.values, b.flux_mean.values)
 
 
+@pytest.mark.slow
 def test_flux_mean_is_the_mean_of_the_flux_at_the_sample_steps(tmp_path):
     """A frame's flux_mean is the mean of the instantaneous flux at every sample step of its
     interval, its own step the last: the same run with frames at the sample interval gives

@@ -98,6 +98,7 @@ def min_distance_between(ds):
     return np.linalg.norm(X[:, 0, :, None] - X[:, 1, None, :], axis=-1).min(axis=(1, 2))
 
 
+@pytest.mark.slow
 def test_contact_keeps_flagella_apart_when_they_are_pushed_together():
     """Axes leaning 12 degrees toward each other: the turning helices run into each other."""
     cfg = {
@@ -167,6 +168,7 @@ def test_seeded_tracers_start_in_their_cylinder():
     assert np.all(np.hypot(P[:, 0], P[:, 1]) <= 1.0) and np.all((P[:, 2] >= 0) & (P[:, 2] <= 2))
 
 
+@pytest.mark.slow
 def test_flagella_interact_through_the_fluid_and_the_interaction_decays_as_a_dipoles():
     """Two parallel flagella move unlike a lone one, the more the closer.  Each rod with its
     point motor, which returns the tether's reaction to the fluid, puts no net force on it,

@@ -36,6 +36,7 @@ def collected(sweep_dir: Path, **read) -> pd.DataFrame:
     return pd.read_csv(sweep_dir / "summary.csv", **read)
 
 
+@pytest.mark.slow
 def test_fig10_sweep_through_joblib_becomes_the_bundling_table(tmp_path):
     p = sweep(tmp_path)
     assert "Joblib" in p.stdout + p.stderr
@@ -74,6 +75,7 @@ def test_fig10_sweep_through_joblib_becomes_the_bundling_table(tmp_path):
     assert table.final_tip_distance_um.between(1.0, 1.4).all()
 
 
+@pytest.mark.slow
 def test_sweep_through_submitit_local_executor(tmp_path):
     p = sweep(
         tmp_path,
@@ -85,6 +87,7 @@ def test_sweep_through_submitit_local_executor(tmp_path):
     assert len(list(tmp_path.glob("*/result.h5"))) == 2
 
 
+@pytest.mark.slow
 def test_a_job_that_blows_up_does_not_stop_the_sweep(tmp_path):
     sweep(
         tmp_path,
