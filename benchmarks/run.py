@@ -10,6 +10,7 @@
   step         cost of a step, and what each modelled feature adds to the bare core
   split        one step split into kernel / rod / contact / output
   speedup      wall per simulated second: the default stepper against the paper's Euler
+  substep      where an implicit substep goes, four flagella apart and in contact
   stability    largest stable step per integrator against the estimate (--implicit:
                the implicit stepper's, per block size; --plot PNG)
   integrators  error against cost of Euler and Heun
@@ -36,7 +37,7 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
-BENCHMARKS = ("kernel", "peak", "step", "split", "speedup", "stability", "integrators")
+BENCHMARKS = ("kernel", "peak", "step", "split", "speedup", "substep", "stability", "integrators")
 
 
 def _parser() -> argparse.ArgumentParser:

@@ -6,8 +6,8 @@ the implicit stepper at 5e-6 s with float32 sums (``steps`` steps, so its factor
 every 50 steps, are amortized as in a run, and a substep it shortens counts), for 1 and 4
 flagella from a spun-up state, and for the four in contact (Fig. 8's ring at t = 0.1566 s
 and its tight bundle at 0.316 s, states in tests/data/); medians over ``repeats``.  Each of
-``variants`` ("merge=4", "refresh=100": settings of LinearlyImplicit) adds a column and
-its speedup."""
+``variants`` ("merge=4", "refresh=100": settings of the implicit stepper) adds a column and
+its speedup; a variant may set the step too ("turn_segments=true,dt=4e-5")."""
 
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from flagsim.config.build import build_scene_from, to_config
-from flagsim.dynamics.implicit import LinearlyImplicit
+from flagsim.dynamics.implicit import implicit_stepper, with_settings
 from flagsim.dynamics.rhs import Model, State
 from flagsim.dynamics.steppers import euler
 
@@ -30,7 +30,10 @@ def add_arguments(p) -> None:
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--steps", type=int, default=200)
     p.add_argument(
-        "--variants", nargs="*", default=[], help="implicit settings to time too, e.g. merge=4"
+        "--variants",
+        nargs="*",
+        default=[],
+        help="implicit settings (and dt, s) to time too, e.g. merge=4 turn_segments=true,dt=4e-5",
     )
 
 
@@ -47,23 +50,25 @@ def run(repeats: int = 3, steps: int = 200, variants=()):
     for path in BUNDLES:
         t = float(np.load(path)["t"])
         scenes.append((f"4 flagella in contact, t = {t:.4g} s", ring, path))
-    settings = {"": {}}
+    settings = {"": ({}, 5e-6)}  # label: (implicit settings, step in s)
     for v in variants:
-        key, value = v.split("=")
-        settings[f"_{key}{value}"] = {key: type(getattr(LinearlyImplicit(), key))(value)}
+        kw = dict(pair.split("=") for pair in v.split(","))
+        dt = float(kw.pop("dt", 5e-6))
+        settings["".join(f"_{k}={x}" for k, x in kw.items()) + f"_{dt:g}"] = (kw, dt)
     rows = []
     for name, cfg, start in scenes:
         scene = build_scene_from(to_config(cfg))
         models = {p: Model(scene, p) for p in ("float64", "float32")}
         if start is None:
             t_start, state = 1e-3, Model(scene).initial_state()
-            state = run_steps(LinearlyImplicit(), models["float64"], state, 0.0, 1e-5, 100)
+            state = run_steps(implicit_stepper(), models["float64"], state, 0.0, 1e-5, 100)
         else:
             data = np.load(start)
             t_start, state = float(data["t"]), State(data["X"], data["D"], np.zeros((0, 3)))
         cases = [("euler", lambda: euler, 1e-7, "float64")]
         cases += [
-            (k, lambda kw=kw: LinearlyImplicit(**kw), 5e-6, "float32") for k, kw in settings.items()
+            (k, lambda kw=kw: with_settings(implicit_stepper(), kw), dt, "float32")
+            for k, (kw, dt) in settings.items()
         ]
         times: dict = {key: [] for key, *_ in cases}
         for _ in range(repeats):
@@ -75,7 +80,7 @@ def run(repeats: int = 3, steps: int = 200, variants=()):
         row = {"scene": name, "nodes": scene.n_nodes, "euler_1e-7_wall_s_per_sim_s": e}
         for key in settings:
             i = statistics.median(times[key])
-            row[f"implicit_5e-6_float32{key}_wall_s_per_sim_s"] = i
+            row[f"implicit_float32{key or '_5e-06'}_wall_s_per_sim_s"] = i
             row[f"speedup{key}"] = e / i
         rows.append(row)
     return rows

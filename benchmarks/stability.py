@@ -9,7 +9,7 @@ import numpy as np
 
 from flagsim.config.build import build_scene_from, to_config
 from flagsim.config.schema import FilamentConfig
-from flagsim.dynamics.implicit import LinearlyImplicit
+from flagsim.dynamics.implicit import implicit_stepper
 from flagsim.dynamics.rhs import Model
 from flagsim.dynamics.stability import euler_limit, step_limit
 from flagsim.dynamics.steppers import STEPPERS, Adaptive, BlowupError
@@ -59,7 +59,7 @@ def _holds(cfg: dict, integrator: str, dt: float, steps: int, block: int = 8) ->
     The implicit stepper must also never reject a step (it would halve it and so hide the
     edge)."""
     model = Model(build_scene_from(to_config(cfg)))
-    stepper = LinearlyImplicit(block=block) if integrator == "implicit" else STEPPERS[integrator]
+    stepper = implicit_stepper(block=block) if integrator == "implicit" else STEPPERS[integrator]
     state = model.initial_state()
     try:
         for i in range(steps):

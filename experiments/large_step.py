@@ -3,8 +3,9 @@
     python experiments/large_step.py                  # every case (about 40 min on 2 cores)
     python experiments/large_step.py --cases fig5     # one flagellum only (about 10 min)
 
-Cases (the accuracy bars of docs/accuracy.md): four flagella on the Fig. 8 ring for 40 ms, and one
-flagellum through Fig. 5's motor reversal (0-0.1 s).  Each run is a `flagsim` job in
+Cases (the accuracy bars of docs/accuracy.md): four flagella on the Fig. 8 ring for 40 ms
+with the paper's point motor (fig8) and with the experiment's cell body (fig8_body), and
+one flagellum through Fig. 5's motor reversal (0-0.1 s).  Each run is a `flagsim` job in
 OUT/CASE/NAME (default results/large_step), started with resume=true, so a finished run is
 reused and a killed one continues.  The reference is `solver=euler` (forward Euler at
 1e-7 s) unless --reference names another run; the table gives, for every other run, the
@@ -30,10 +31,14 @@ CASES = {
     # the paper's scheme has the point motor (the experiment's default is a cell body)
     "fig8": ["experiment=fig8", "motor.body_radius=0", "t_end=0.04", "tracers.count=0"],
     "fig5": ["experiment=fig5", "t_end=0.1", "tracers.count=0"],
+    # the experiment's own ring, its motors' reactions on the cell body
+    "fig8_body": ["experiment=fig8", "t_end=0.04", "tracers.count=0"],
 }
+TURNED = ["solver.implicit.turn_segments=true"]
 RUNS = {  # name: overrides; the first is the default reference
     "euler_1e-7": ["solver=euler"],
     "implicit_5e-6": [],
+    "implicit_1.25e-6": ["solver.dt=1.25e-6"],  # a quarter of the default's step
     "implicit_1e-5": ["solver.dt=1e-5"],
     "implicit_refresh100": ["solver.refresh=100"],
     "implicit_block8": ["solver.block=8"],
@@ -45,6 +50,12 @@ RUNS = {  # name: overrides; the first is the default reference
     "hook_5e-6": ["resolution=quick", "discretization.hook_ds=0.03", "solver.dt=5e-6"],
     # the paper's blob and hook on a filament of 0.045 um
     "medium": ["resolution=medium"],
+    # each segment turned with its triads, at larger steps
+    "turned_2e-5": ["solver.implicit.turn_segments=true", "solver.dt=2e-5"],
+    "turned_4e-5": ["solver.implicit.turn_segments=true", "solver.dt=4e-5"],
+    "turned_1e-4": ["solver.implicit.turn_segments=true", "solver.dt=1e-4"],
+    "quick_turned_4e-5": ["resolution=quick", *TURNED, "solver.dt=4e-5"],
+    "medium_turned_4e-5": ["resolution=medium", *TURNED, "solver.dt=4e-5"],
 }
 
 

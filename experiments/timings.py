@@ -22,7 +22,7 @@ from omegaconf import OmegaConf
 
 from flagsim.config import compose
 from flagsim.config.build import build_scene_from, to_config
-from flagsim.dynamics.integrators import make_stepper
+from flagsim.config.solver import stepper_from
 from flagsim.dynamics.rhs import Model
 
 SHARING = 1.5  # slowdown of each job when the sweep runs two at a time
@@ -40,7 +40,7 @@ def step_cost(overrides: list[str], steps: int = 200) -> tuple[float, int]:
     c = to_config(OmegaConf.to_container(cfg, resolve=True))
     sv = c.solver
     model = Model(build_scene_from(c), sv.precision)
-    step = make_stepper(sv.integrator, model.scene.eps, sv.tolerance, sv.dt, sv.block, sv.refresh)
+    step = stepper_from(sv, model.scene.eps, sv.dt)
     state = model.initial_state()
     for i in range(5):
         state = step(model, state, i * sv.dt, sv.dt)

@@ -71,16 +71,18 @@ def _comparable(config_yaml: str) -> dict:
     # do: a long run may raise it when it resumes
     solver.pop("merge", None)
     solver.pop("backend", None)  # the same sums on another device: a run may move
-    for key, integrator in _READ_ONLY_BY.items():
-        if solver.get("integrator") != integrator:
+    for key, integrators in _READ_ONLY_BY.items():
+        if solver.get("integrator") not in integrators:
             solver.pop(key, None)  # a default that changed since cannot change the run
     return c
 
 
-_READ_ONLY_BY = {
-    "block": "implicit",
-    "refresh": "implicit",
-    "tolerance": "adaptive",
+_READ_ONLY_BY = {  # the solver keys only these integrators read
+    "block": ("implicit",),
+    "refresh": ("implicit",),
+    "tolerance": ("adaptive",),
+    "operator": ("implicit",),
+    "implicit": ("implicit",),
 }
 
 

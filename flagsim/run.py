@@ -14,7 +14,7 @@ from omegaconf import DictConfig, OmegaConf
 import flagsim
 from flagsim.config.build import ConfigError, build_scene_from, flux_disk, to_config
 from flagsim.config.schema import Config
-from flagsim.dynamics.integrators import make_stepper
+from flagsim.config.solver import stepper_from
 from flagsim.dynamics.rhs import Model, State, cuda_available, resolve_backend, simulated_cuda
 from flagsim.dynamics.stability import euler_limit, step_limit
 from flagsim.restart import bundled_since, starting_point
@@ -78,15 +78,7 @@ def simulate(
     else:
         check_time_step(dt, scene, solver.allow_unstable, solver.integrator, solver.block)
     every = steps_between(config.output.every, dt)
-    stepper = make_stepper(
-        solver.integrator,
-        scene.eps,
-        solver.tolerance,
-        first_step,
-        solver.block,
-        solver.refresh,
-        solver.merge,
-    )
+    stepper = stepper_from(solver, scene.eps, first_step)
     model = Model(scene, solver.precision, backend(solver.backend))
     n_steps = round(config.t_end / dt)
     average = None

@@ -174,18 +174,11 @@ def test_every_multi_flagella_experiment_runs_through_first_contact_at_quick(pat
     first contact (states made by experiments/contact_states.py, which also ran each one
     past contact) to 2 ms after it: no rejected substep, the contact recorded,
     strains those of a rod (a coarser preset once blew up at first contact)."""
-    from flagsim.dynamics.integrators import make_stepper
+    from flagsim.config.solver import stepper_from
 
     run = stored(path.stem, "resolution=quick", "tracers.count=0")
     model, solver = run.model, run.config.solver
-    stepper = make_stepper(
-        solver.integrator,
-        model.scene.eps,
-        solver.tolerance,
-        solver.dt,
-        solver.block,
-        solver.refresh,
-    )
+    stepper = stepper_from(solver, model.scene.eps, solver.dt)
     touched = []
 
     def watch(state, t):
@@ -208,11 +201,11 @@ def test_a_contact_split_between_two_clusters_no_longer_overshoots():
     rod's (0.02) with the strain-jump and overlap checks both off.  (The checks themselves:
     `test_a_hook_the_point_motor_shears_is_followed_as_eulers_step_follows_it`,
     `test_a_substep_that_pushes_new_points_deep_into_contact_is_rejected`.)"""
-    from flagsim.dynamics.implicit import LinearlyImplicit
+    from flagsim.dynamics.implicit import implicit_stepper
 
     run = _stored("fig10_quick_overshoot", "resolution=quick")
     model, solver = run.model, run.config.solver
-    stepper = LinearlyImplicit(block=solver.block, max_strain_jump=np.inf, max_overlap=1.0)
+    stepper = implicit_stepper(block=solver.block, max_strain_jump=np.inf, max_overlap=1.0)
     stepper.recall(run.memory)
     rejected, strains = stepper.rejected, []
     replay(model, stepper, run.state(), run.t, solver.dt, 110, _strain_into(strains, model))
@@ -229,11 +222,11 @@ def test_a_strain_astride_two_clusters_no_longer_creeps():
     0.5165 s, where the blow-up guard stopped the run; the creep check grew the clusters.
     With the contacts taken apart from the co-rotated rod operator the strain stays a rod's
     with the creep check off and the clusters as they were."""
-    from flagsim.dynamics.implicit import LinearlyImplicit
+    from flagsim.dynamics.implicit import implicit_stepper
 
     run = _stored("fig10_paper_creep", "motor.body_radius=1.0")
     model, solver = run.model, run.config.solver
-    stepper = LinearlyImplicit(block=solver.block, merge=solver.merge, creep=np.inf)
+    stepper = implicit_stepper(block=solver.block, merge=solver.merge, creep=np.inf)
     stepper.recall(run.memory)
     strains = []
     replay(model, stepper, run.state(), run.t, solver.dt, 150, _strain_into(strains, model))
@@ -246,13 +239,13 @@ def test_a_strain_growing_a_few_percent_a_substep_is_caught_as_a_creep():
     0.5158 s: one segment's strain 0.012 -> 0.078 in 35 substeps, 5 % a substep): caught
     after ``wobble_steps`` substeps of it; a rod relaxing (strain falling), a strain rising
     1 % a substep, or one below ``creep_floor`` are not."""
-    from flagsim.dynamics.implicit import LinearlyImplicit
+    from flagsim.dynamics.implicit import ImplicitControl, implicit_stepper
 
     def caught(strains):
-        stepper = LinearlyImplicit()
+        stepper = implicit_stepper()
         return [stepper._creeping(a, b) for a, b in itertools.pairwise(strains)]
 
-    creep = LinearlyImplicit().wobble_steps
+    creep = ImplicitControl().wobble_steps
     run = 0.012 * 1.054 ** np.arange(36)
     assert run[-1] > 0.075 and any(caught(run))
     first = caught(run).index(True)
@@ -272,7 +265,7 @@ def test_a_bundles_loads_show_no_sawtooth_between_refreshes():
     strains drifted off the slow manifold as the rods spun: 20 substeps after a refresh the
     flux read ~4 um^3/s high."""
     from flagsim.config.build import flux_disk
-    from flagsim.dynamics.implicit import LinearlyImplicit
+    from flagsim.dynamics.implicit import implicit_stepper
     from flagsim.hydro import disk_flux
 
     run = _stored("fig10_quick_bundle", "motor.body_radius=1.0")
@@ -280,7 +273,7 @@ def test_a_bundles_loads_show_no_sawtooth_between_refreshes():
     disk, mu = flux_disk(run.config, model.scene), model.scene.fluid.viscosity
     flux = {}
     for refresh in (20, 1):
-        stepper = LinearlyImplicit(block=solver.block, merge=solver.merge, refresh=refresh)
+        stepper = implicit_stepper(block=solver.block, merge=solver.merge, refresh=refresh)
         stepper.recall(run.memory)
         flux[refresh] = []
 
@@ -329,14 +322,18 @@ def test_a_substep_that_brings_many_shallow_new_contacts_is_rejected():
     bundle's pairs together hold ~0.01), and that frame's contact force and flux jumped
     (-158 um^3/s between 30s).  With the overlap check off it happens again; with it the
     substep is rejected and the contact's summed depth stays that of a bundle."""
-    from flagsim.dynamics.implicit import REJECTIONS, REMEDY_CAUSES, LinearlyImplicit
+    from flagsim.dynamics.implicit import (
+        REJECTIONS,
+        REMEDY_CAUSES,
+        ImplicitControl,
+        implicit_stepper,
+    )
 
     run = _stored("fig12_quick_shallow_overshoot")
     model, solver = run.model, run.config.solver
     summed = {}
-    for overlap in (1.0, LinearlyImplicit().max_overlap):  # 1: never too deep
-        stepper = LinearlyImplicit(block=solver.block, merge=solver.merge)
-        stepper.max_overlap = overlap
+    for overlap in (1.0, ImplicitControl().max_overlap):  # 1: never too deep
+        stepper = implicit_stepper(block=solver.block, merge=solver.merge, max_overlap=overlap)
         stepper.recall(run.memory)
         rejected = stepper.rejected
         depths = [0.0]
@@ -355,7 +352,7 @@ def test_a_substep_that_brings_many_shallow_new_contacts_is_rejected():
             assert rejections["overlap"] > 0
             assert sum(rejections[c] for c in REJECTIONS) == stepper.rejected - rejected
     assert summed[1.0] > 0.2  # the overshoot, as in the run
-    assert summed[LinearlyImplicit().max_overlap] < 0.1
+    assert summed[ImplicitControl().max_overlap] < 0.1
 
 
 @pytest.mark.slow
@@ -365,14 +362,14 @@ def test_a_rejected_substeps_shortening_is_brief_and_a_modes_is_held():
     summed depth staying a bundle's; held as long as a mode's (``hold``) it is still dt/4.
     A mode's shortening is kept under a rejection's, its hold counted through it: restarted
     by each rejection, it never ended in a bundle (Fig. 12 resumed at 1.06 s)."""
-    from flagsim.dynamics.implicit import REMEDY_CAUSES, LinearlyImplicit
+    from flagsim.dynamics.implicit import REMEDY_CAUSES, ImplicitControl, implicit_stepper
 
     run = _stored("fig12_quick_shallow_overshoot")
     model, dt = run.model, run.config.solver.dt
     ends = {}
-    for retry_hold in (LinearlyImplicit().retry_hold, LinearlyImplicit().hold):
-        stepper = LinearlyImplicit(block=run.config.solver.block, merge=run.config.solver.merge)
-        stepper.retry_hold = retry_hold
+    for retry_hold in (ImplicitControl().retry_hold, ImplicitControl().hold):
+        solver = run.config.solver
+        stepper = implicit_stepper(block=solver.block, merge=solver.merge, retry_hold=retry_hold)
         stepper.recall(run.memory)
         depths = [0.0]
 
@@ -387,8 +384,8 @@ def test_a_rejected_substeps_shortening_is_brief_and_a_modes_is_held():
     assert brief_depth < 0.1
     # a mode's substep (dt/2) stays under a rejection's shortening (dt/4, 5 substeps), and
     # its 100 substeps' hold counts them
-    stepper = LinearlyImplicit(merge=4, first_merge=4, hold=100, retry_hold=5)
-    stepper.h = dt
+    stepper = implicit_stepper(merge=4, first_merge=4, hold=100, retry_hold=5)
+    stepper.step_state.h = dt
     stepper._remedy(dt, 0.0, dt, mode=True)
     stepper._remedy(dt / 2, 0.0, dt, mode=False)
     held = []
@@ -405,7 +402,7 @@ def test_a_rejected_substeps_shortening_is_brief_and_a_modes_is_held():
     assert stepper.h == dt
     # a checkpoint from before the two were told apart: its shortening is taken as a
     # rejection's (in a bundle nearly all are)
-    stepper = LinearlyImplicit(hold=100, retry_hold=5)
+    stepper = implicit_stepper(hold=100, retry_hold=5)
     stepper.recall({"h": np.float64(dt / 2), "held_for": np.int64(0)})
     for _ in range(5):
         stepper._lengthen(dt)
@@ -425,11 +422,11 @@ def test_a_bundles_new_stretch_of_contact_no_longer_overshoots():
     two flagella outside 0.99 D_m.  (The checks themselves:
     `test_a_substep_that_pushes_new_points_deep_into_contact_is_rejected`,
     `test_a_substep_that_brings_many_shallow_new_contacts_is_rejected`.)"""
-    from flagsim.dynamics.implicit import LinearlyImplicit
+    from flagsim.dynamics.implicit import implicit_stepper
 
     run = _stored("fig12_new_contact_overshoot")
     model, solver = run.model, run.config.solver
-    stepper = LinearlyImplicit(
+    stepper = implicit_stepper(
         block=solver.block, merge=solver.merge, max_overlap=1.0, max_strain_jump=np.inf
     )
     stepper.recall(run.memory)
@@ -450,12 +447,12 @@ def test_a_substep_that_pushes_new_points_deep_into_contact_is_rejected():
     is rejected; one new pair 5 % inside, or a pair already in contact pressed deeper, is
     not (contacts under load sit within 0.5 % of D_m)."""
     from flagsim.config.build import build_scene_from, to_config
-    from flagsim.dynamics.implicit import LinearlyImplicit
+    from flagsim.dynamics.implicit import implicit_stepper
     from flagsim.dynamics.rhs import Model, State
 
     short = {"flagellum": {"filament": {"length": 2.94}}, "discretization": {"ds": 0.1}}
     model = Model(build_scene_from(to_config({**short, "scene": {"layout": "parallel"}})))
-    sc, stepper, state = model.scene, LinearlyImplicit(), model.initial_state()
+    sc, stepper, state = model.scene, implicit_stepper(), model.initial_state()
     dm, first, second = sc.contact.distance, 20, sc.offsets[1] + 20
 
     def moved(depths, start=state):

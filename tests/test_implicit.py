@@ -9,7 +9,8 @@ import pytest
 import flagsim
 from flagsim.analysis.metrics import frame_strains
 from flagsim.config.build import ConfigError, build_scene_from, to_config
-from flagsim.dynamics.implicit import ContactBasis, LinearlyImplicit, node_blocks
+from flagsim.dynamics.implicit import ImplicitControl, LinearlyImplicit, implicit_stepper
+from flagsim.dynamics.operator import ContactBasis, node_blocks
 from flagsim.dynamics.rhs import Model, State
 from flagsim.dynamics.stability import euler_limit
 from flagsim.dynamics.steppers import STEPPERS, BlowupError
@@ -96,9 +97,8 @@ def test_each_contact_term_carries_its_pairs_slope_of_repulsion_along_the_line_o
     state.X[sc.owner == 1, 0] -= 0.25  # pushed within D_m of each other
     model.loads(state.X, state.D, 0.0)
     stepper = LinearlyImplicit()
-    stepper._prepare(model)
-    stepper._factor(model, state, 1e-5)
-    nodes, dirs, k = stepper._contact_terms(model, state)
+    stepper.operator.factor(model, state, 1e-5)
+    nodes, dirs, k = stepper.operator.contact_terms(model, state, model.pairs)
     assert k.size > 10 and (k > 0).all()
     dm, cs = sc.contact.distance, sc.contact.stiffness
     for t in range(k.size):
@@ -152,7 +152,7 @@ def test_the_implicit_step_converges_at_first_order(short_rod):
     t_end, dt = 1.6e-4, 8e-6
     reference = run_to(STEPPERS["heun"], model, t_end, 5e-8).X
     errors = [
-        np.abs(run_to(LinearlyImplicit(refresh=1), model, t_end, dt / k).X - reference).max()
+        np.abs(run_to(implicit_stepper(refresh=1), model, t_end, dt / k).X - reference).max()
         for k in (1, 2, 4)
     ]
     assert errors[0] / errors[1] == pytest.approx(2.0, rel=0.3)
@@ -168,7 +168,7 @@ def test_bounded_and_accurate_at_thirty_times_the_step_where_euler_blows_up(moto
         euler = run_to(STEPPERS["euler"], model, t_end, dt)
     assert not (np.isfinite(euler.X).all() and np.abs(model.sigma).max() < 1)
     # 8 nodes of this coarse rod are 2.3 blobs; the default 16 would hold half the rod
-    stepper = LinearlyImplicit(block=8)
+    stepper = implicit_stepper(block=8)
     state = run_to(stepper, model, t_end, dt)
     assert stepper.rejected == 0 and np.abs(model.sigma).max() < 0.05
     fine = run_to(STEPPERS["euler"], model, t_end, dt / 40)
@@ -178,10 +178,10 @@ def test_bounded_and_accurate_at_thirty_times_the_step_where_euler_blows_up(moto
 
 def test_a_failing_step_is_retried_smaller_and_then_stops_clearly():
     model = _model()
-    picky = LinearlyImplicit(max_turn=1e-3)  # any turn of more than 1 mrad a step "fails"
+    picky = implicit_stepper(max_turn=1e-3)  # any turn of more than 1 mrad a step "fails"
     run_to(picky, model, 1e-3, 4e-5)  # the motor turns 25 mrad a step
     assert picky.rejected > 0 and picky.accepted > 1e-3 / 4e-5
-    hopeless = LinearlyImplicit(max_turn=1e-9, max_halvings=3)
+    hopeless = implicit_stepper(max_turn=1e-9, max_halvings=3)
     with pytest.raises(BlowupError, match=r"implicit step failed at t = .* substep"):
         run_to(hopeless, _model(), 1e-3, 4e-5)
 
@@ -234,7 +234,7 @@ def test_four_flagella_in_a_bundle_at_the_papers_physics_step_through_contact():
     np.testing.assert_allclose(
         state.X[model.scene.motor_node], model.scene.X0[model.scene.motor_node]
     )
-    stepper = LinearlyImplicit(block=cfg.solver.block)
+    stepper = implicit_stepper(block=cfg.solver.block)
     t, dt, touched = float(data["t"]), 5e-6, 0
     for _ in range(100):
         state = stepper(model, state, t, dt)
@@ -264,13 +264,13 @@ def coarse_run(tmp_path_factory) -> str:
 
 
 def test_flux_disks_at_a_runs_checkpoint_include_the_runs_own_disk(coarse_run):
-    """`flagsim-bench flux-disks`: at height 0 the disk of the run's own radius gives the
+    """`flagsim-probe flux-disks`: at height 0 the disk of the run's own radius gives the
     flux of the run's last frame (its checkpoint), recomputed from the state alone."""
     import xarray as xr
 
-    from flagsim.cli.bench import bench_flux_disks
+    from flagsim.analysis.probes import flux_disks
 
-    rows = bench_flux_disks(coarse_run, None, [0.5, 1.0], [-1.0, 0.0])
+    rows = flux_disks(coarse_run, None, [0.5, 1.0], [-1.0, 0.0]).to_dict("records")
     with xr.open_dataset(Path(coarse_run) / "result.h5", engine="h5netcdf") as ds:
         last = float(ds.flux.values[-1])
         assert ds.attrs["flux_disk_radius_um"] == 1.0
@@ -280,14 +280,15 @@ def test_flux_disks_at_a_runs_checkpoint_include_the_runs_own_disk(coarse_run):
 
 
 def test_lateral_flow_beside_a_run_is_force_free_far_away(coarse_run):
-    """`flagsim-bench lateral-flow`: the motor torque recomputed from the checkpoint is the
+    """`flagsim-probe lateral-flow`: the motor torque recomputed from the checkpoint is the
     run's last frame's, and far from the point motor's flagellum (200 um) its reaction's
     flow and the rest's cancel (no net force or torque: what is left falls off faster)."""
     import xarray as xr
 
-    from flagsim.cli.bench import bench_lateral_flow
+    from flagsim.analysis.probes import lateral_flow
 
-    summary, rows = bench_lateral_flow(coarse_run, None, 200.0, [1.0])
+    summary, table = lateral_flow(coarse_run, None, 200.0, [1.0])
+    rows = table.to_dict("records")
     with xr.open_dataset(Path(coarse_run) / "result.h5", engine="h5netcdf") as ds:
         torque = float(ds.motor_torque.values[-1, 0]) * 1e6  # g um^2 s^-2 -> pN nm
     assert summary["motor_torque_pN_nm"] == pytest.approx(torque, rel=1e-9)
@@ -297,15 +298,15 @@ def test_lateral_flow_beside_a_run_is_force_free_far_away(coarse_run):
 
 
 def test_the_step_map_tells_a_stable_block_from_an_unstable_one(coarse_run):
-    """`flagsim-bench step-map` at a run's checkpoint: at 30 x Euler's limit blocks of 2
+    """`flagsim-probe step-map` at a run's checkpoint: at 30 x Euler's limit blocks of 2
     nodes (predicted gain 2.6) amplify a perturbation, blocks of 16 do not,
     and Euler at 1e-7 s, far below its limit here, does not either."""
-    from flagsim.cli.bench import bench_step_map
+    from flagsim.analysis.probes import step_map
 
     dt = 30 * euler_limit(_model().scene)[0]
     rows = {
         r["stepper"]: r["largest_abs_eigenvalue"]
-        for r in bench_step_map(coarse_run, None, dt, [2, 16])
+        for r in step_map(coarse_run, None, dt, [2, 16]).to_dict("records")
     }
     assert rows["implicit, block 2"] > 1.5
     assert rows["implicit, block 16"] < 1.01
@@ -313,12 +314,12 @@ def test_the_step_map_tells_a_stable_block_from_an_unstable_one(coarse_run):
 
 
 def test_step_convergence_shows_the_first_order_of_a_runs_stepper(coarse_run):
-    """`flagsim-bench step-convergence` from a run's checkpoint (a coarse rod, 3x to 11x
+    """`flagsim-probe step-convergence` from a run's checkpoint (a coarse rod, 3x to 11x
     Euler's limit): the tip gap to the finest step shrinks ~3x from 4 dt to 2 dt against
     dt, as a first-order step's does."""
-    from flagsim.cli.bench import bench_step_convergence
+    from flagsim.analysis.probes import step_convergence
 
-    rows = bench_step_convergence(coarse_run, None, 4e-3, [4e-5, 2e-5, 1e-5], 1e-3)
+    rows = step_convergence(coarse_run, None, 4e-3, [4e-5, 2e-5, 1e-5], 1e-3).to_dict("records")
     gap = {r["dt_s"]: np.array(r["tip_vs_finest_um"].split(), float) for r in rows}
     assert all(r["rejected"] == 0 and r["t0_s"] == pytest.approx(1e-3) for r in rows)
     assert gap[1e-5].shape == (4,) and (gap[1e-5] == 0).all()
@@ -327,19 +328,19 @@ def test_step_convergence_shows_the_first_order_of_a_runs_stepper(coarse_run):
 
 
 def test_step_convergence_sets_the_implicit_steppers_own_limits(coarse_run):
-    """`--stepper max_turn=1e-3`: a limit no config key sets reaches the stepper (the motor
+    """`--stepper max_turn=1e-3`: a step-control setting by name reaches the stepper (the motor
     turns 25 mrad a step of 4e-5 s, so substeps fail and shorten); a name it does not have
     is refused."""
-    from flagsim.cli.bench import bench_step_convergence
+    from flagsim.analysis.probes import step_convergence
 
     plain, picky = (
-        bench_step_convergence(coarse_run, None, 1e-3, [4e-5], 1e-3, stepper_settings=s)[0]
+        step_convergence(coarse_run, None, 1e-3, [4e-5], 1e-3, stepper_settings=s).iloc[0]
         for s in ({}, {"max_turn": "1e-3"})
     )
     assert plain["rejected"] == 0 and plain["substeps"] == 25
     assert picky["rejected"] > 0 and picky["substeps"] > 25
     with pytest.raises(ValueError, match="no setting 'wobbel'"):
-        bench_step_convergence(coarse_run, None, 1e-3, [4e-5], 1e-3, stepper_settings={"wobbel": 1})
+        step_convergence(coarse_run, None, 1e-3, [4e-5], 1e-3, stepper_settings={"wobbel": 1})
 
 
 def test_flagella_crossing_near_the_central_one_need_clusters_of_128_nodes():
@@ -348,7 +349,8 @@ def test_flagella_crossing_near_the_central_one_need_clusters_of_128_nodes():
     one at an angle, so one cluster must hold blocks of several flagella.  With 4 blocks of 16
     (64 nodes) the step map flips a perturbation's sign and grows it (eigenvalue -1.03); with
     8 (128 nodes, the default's 4 blocks of 32) no eigenvalue is below -1."""
-    from flagsim.cli.bench import implicit_step_map, step_map_eigenvalues
+    from flagsim.analysis.probes import step_map_eigenvalues
+    from flagsim.dynamics.implicit import held_step
 
     data = np.load(Path(__file__).parent / "data" / "fig12_crossing.npz")
     cfg = {"scene": {"layout": "central"}, "discretization": {"ds": 0.03, "eps_over_ds": 3.5}}
@@ -356,7 +358,7 @@ def test_flagella_crossing_near_the_central_one_need_clusters_of_128_nodes():
     X, D, t = data["X"], data["D"], float(data["t"])
     low = {}
     for merge in (4, 8):
-        step = implicit_step_map(model, X, D, t, 5e-6, block=16, merge=merge)
+        step = held_step(model, State(X, D, np.zeros((0, 3))), t, 5e-6, block=16, merge=merge)
         low[merge] = step_map_eigenvalues(model, X, D, step).real.min()
     assert low[4] < -1.01
     assert low[8] > -1.005
@@ -381,10 +383,9 @@ def test_contacts_on_the_turned_rod_operator_solve_the_matrix_with_their_stiffne
     state = State(X, state.D, state.P)
     model.rates(state, 0.0)
     blocks, offset, coupling, members, cstart, stepper = _cluster_matrix(model, state, h, 8, merge)
-    stepper.block, stepper.cluster_blocks = 8, merge
-    stepper._factor(model, state, h)
-    assert stepper.factorizations == 1
-    cluster = stepper._cluster_of[2]
+    stepper.operator.factor(model, state, h)
+    assert stepper.operator.factorizations == 1
+    cluster = stepper.operator.clusters_of()[2]
     pairs = model.pairs
     same = cluster[pairs[:, 0]] == cluster[pairs[:, 1]]
     assert pairs.shape[0] > 2 and (same.all() if merge == 4 else not same.any())
@@ -400,14 +401,14 @@ def test_contacts_on_the_turned_rod_operator_solve_the_matrix_with_their_stiffne
     B = _as_sparse(blocks, offset, coupling, members, cstart).toarray()
     M = np.zeros((6 * n, 6 * n))
     P = np.empty((6, 6))
-    near = stepper._near  # (node, cluster): a load on the node moves that cluster's nodes
+    near = stepper.operator.near()  # (node, cluster): a load on the node moves that cluster's nodes
     assert near[pairs[:, 0], cluster[pairs[:, 1]]].all()  # the pairs across clusters too
     for k in range(n):
         for i in np.flatnonzero(near[k, cluster]):
             pair_mobility(*(X[i] - X[k]), sc.eps, sc.fluid.viscosity, P)
             M[6 * i : 6 * i + 6, 6 * k : 6 * k + 6] = P
-        M[6 * k + np.arange(3), 6 * k + np.arange(3)] += stepper._slip[k]
-    held = stepper._held
+        M[6 * k + np.arange(3), 6 * k + np.arange(3)] += stepper.operator.slip[k]
+    held = stepper.operator.held
     M[np.repeat(held, 6)] = 0.0
     K = np.zeros((6 * n, 6 * n))
     for i, j in pairs:
@@ -423,7 +424,7 @@ def test_contacts_on_the_turned_rod_operator_solve_the_matrix_with_their_stiffne
     A = R @ B @ R.T + h * (R @ M @ R.T) @ K
     b = np.random.default_rng(1).standard_normal((n, 6))
     b[held] = 0.0
-    got = stepper._apply_inverse(model, turned, b)
+    got = stepper.operator.solve(model, turned, b, model.pairs)
     expected = np.linalg.solve(A, b.ravel()).reshape(n, 6)
     np.testing.assert_allclose(got, expected, rtol=0, atol=1e-9 * np.abs(expected).max())
 
@@ -470,19 +471,20 @@ def test_a_contact_basis_grown_in_batches_solves_the_updated_matrix():
 def _cluster_matrix(model, state, h, block, merge, precision="float64"):
     """The implicit matrix of ``state`` in clusters (no contact stiffness), as the stepper
     assembles it: (blocks, offset, coupling, members, cstart, stepper)."""
-    from flagsim.dynamics.implicit import clusters
+    from flagsim.dynamics.operator import clusters
     from flagsim.kernels.implicit import cluster_blocks
 
     sc = model.scene
     members, cstart = clusters(sc, state.X, block, 3 * sc.eps, merge * block)
-    stepper = LinearlyImplicit()
-    stepper._prepare(model)
+    stepper = implicit_stepper(block=block)
+    stepper.operator.prepare(model)
+    stepper.operator.cluster_blocks = merge
     offset = np.concatenate([[0], np.cumsum((6 * np.diff(cstart)) ** 2)])
     blocks = np.zeros(offset[-1], dtype=precision)
     coupling = cluster_blocks(
         state.X, members, cstart, sc.owner, model.load_jacobian(state),
-        stepper._slip, stepper._held, h, model.source_table(state.X), sc.fluid.viscosity,
-        offset, blocks, np.empty(int(np.diff(cstart).max()) ** 2 * 36),
+        stepper.operator.slip, stepper.operator.held, h, model.source_table(state.X),
+        sc.fluid.viscosity, offset, blocks, np.empty(int(np.diff(cstart).max()) ** 2 * 36),
     )  # fmt: skip
     return blocks, offset, coupling, members, cstart, stepper
 
@@ -525,7 +527,7 @@ def test_the_cluster_blocks_are_the_implicit_matrix(block):
         for k in np.flatnonzero(cluster == cluster[i]):
             pair_mobility(*(state.X[i] - state.X[k]), sc.eps, sc.fluid.viscosity, P)
             M[6 * i : 6 * i + 6, 6 * k : 6 * k + 6] = P
-        M[6 * i + np.arange(3), 6 * i + np.arange(3)] += stepper._slip[i]
+        M[6 * i + np.arange(3), 6 * i + np.arange(3)] += stepper.operator.slip[i]
     J = np.zeros((6 * n, 6 * n))
     Jb = model.load_jacobian(state)
     for k in range(n):
@@ -534,7 +536,7 @@ def test_the_cluster_blocks_are_the_implicit_matrix(block):
             if 0 <= j < n and sc.owner[j] == sc.owner[k]:
                 J[6 * k : 6 * k + 6, 6 * j : 6 * j + 6] = Jb[k, c]
     expected = np.eye(6 * n) - h * M @ J
-    held = np.repeat(stepper._held, 6)
+    held = np.repeat(stepper.operator.held, 6)
     expected[held] = np.eye(6 * n)[held]
     got = _as_sparse(blocks, offset, coupling, members, cstart).toarray()
     np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12 * np.abs(expected).max())
@@ -565,8 +567,8 @@ def test_a_cell_bodys_columns_in_the_implicit_matrix_are_its_flow():
     g[motor] = m[motor] = 0.0
     u, w = rs_velocities(state.X, state.X, g, m, sc.eps, mu)
     ub, wb = rs_velocities(state.X, centre[None], g_body[None], m_body[None], radius, mu)
-    expected = h * np.hstack([u + ub + g * stepper._slip[:, None], w + wb]).ravel()
-    free = ~np.repeat(stepper._held, 6)
+    expected = h * np.hstack([u + ub + g * stepper.operator.slip[:, None], w + wb]).ravel()
+    free = ~np.repeat(stepper.operator.held, 6)
     got = ((np.eye(6 * n) - A) @ dq)[free]
     assert np.abs(wb).max() > 1e-3 * np.abs(w).max()  # the body's part is in the test
     np.testing.assert_allclose(got, expected[free], rtol=0, atol=1e-9 * np.abs(expected).max())
@@ -581,7 +583,7 @@ def test_the_cluster_factorization_solves_the_implicit_matrix_exactly():
     coupled to the rest)."""
     from scipy.sparse.linalg import splu
 
-    from flagsim.dynamics.implicit import ClusterLU
+    from flagsim.dynamics.operator import ClusterLU
 
     data = np.load(Path(__file__).parent / "data" / "fig8_bundle.npz")
     cfg = {"scene": {"layout": "ring", "n": 4}, "discretization": {"ds": 0.03, "eps_over_ds": 3.5}}
@@ -616,7 +618,7 @@ def test_the_cluster_factorization_solves_the_implicit_matrix_exactly():
 
 
 def test_a_singular_cluster_is_a_failed_step_not_a_wrong_one():
-    from flagsim.dynamics.implicit import ClusterLU
+    from flagsim.dynamics.operator import ClusterLU
 
     members, cstart = np.arange(2), np.array([0, 1, 2])
     blocks = np.concatenate([np.eye(6).ravel(), np.diag([1.0, 0, 1, 1, 1, 1]).ravel()])
@@ -630,7 +632,8 @@ def test_a_tight_bundle_needs_blocks_of_32_nodes():
     unstable 0.1 ms later: a node's move doubling every two steps): the four flagella are
     pressed together over more of their length, and blocks of 16 leave the step map an
     eigenvalue of -1.33; the default 32 none below -1."""
-    from flagsim.cli.bench import implicit_step_map, step_map_eigenvalues
+    from flagsim.analysis.probes import step_map_eigenvalues
+    from flagsim.dynamics.implicit import held_step
 
     data = np.load(Path(__file__).parent / "data" / "fig8_tight_bundle.npz")
     cfg = {"scene": {"layout": "ring", "n": 4}, "discretization": {"ds": 0.03, "eps_over_ds": 3.5}}
@@ -638,7 +641,7 @@ def test_a_tight_bundle_needs_blocks_of_32_nodes():
     X, D, t = data["X"], data["D"], float(data["t"])
     low = {}
     for block, merge in ((16, 8), (32, 4)):
-        step = implicit_step_map(model, X, D, t, 5e-6, block=block, merge=merge)
+        step = held_step(model, State(X, D, np.zeros((0, 3))), t, 5e-6, block=block, merge=merge)
         low[block] = step_map_eigenvalues(model, X, D, step).real.min()
     assert low[16] < -1.1
     assert low[32] > -1.005
@@ -655,8 +658,8 @@ def test_a_step_map_past_minus_one_is_caught_and_the_substep_shortened():
     model = Model(build_scene_from(to_config(cfg)), "float32")
     dt, steps = 5e-6, 60
     ends = {}
-    for wobble in (np.inf, LinearlyImplicit().wobble):
-        stepper = LinearlyImplicit(block=16, merge=8, first_merge=8, wobble=wobble)
+    for wobble in (np.inf, ImplicitControl().wobble):
+        stepper = implicit_stepper(block=16, merge=8, first_merge=8, wobble=wobble)
         state, t = State(data["X"].copy(), data["D"].copy(), np.zeros((0, 3))), float(data["t"])
         for _ in range(steps):
             state = stepper(model, state, t, dt)
@@ -701,7 +704,7 @@ def test_clusters_grow_before_the_substep_shortens():
     cfg = {"scene": {"layout": "ring", "n": 4}, "discretization": {"ds": 0.03, "eps_over_ds": 3.5}}
     model = Model(build_scene_from(to_config(cfg)), "float32")
     dt, steps = 5e-6, 60
-    stepper = LinearlyImplicit(block=16, first_merge=4, merge=32, hold=20)
+    stepper = implicit_stepper(block=16, first_merge=4, merge=32, hold=20)
     state, t = State(data["X"].copy(), data["D"].copy(), np.zeros((0, 3))), float(data["t"])
     blocks, shortened = [], []
     for _ in range(steps):
@@ -713,7 +716,7 @@ def test_clusters_grow_before_the_substep_shortens():
     assert grown < steps - 20 and (np.diff(blocks) >= 0).all()  # never shrunk after
     assert all(b == 32 for b, short in zip(blocks, shortened, strict=True) if short)
     model.loads(state.X, state.D, t)
-    assert stepper.h == dt and stepper.accepted <= steps + stepper.hold
+    assert stepper.h == dt and stepper.accepted <= steps + stepper.control.hold
     assert stepper.rejected <= 4
     assert np.abs(model.sigma).max() < 0.15
 
@@ -726,7 +729,7 @@ def test_a_checkpoint_keeps_the_shortened_substep_so_a_resume_repeats_the_run(tm
     from flagsim.simulation.output import load_checkpoint, save_checkpoint
 
     model, dt = _model(), 4e-5
-    whole = LinearlyImplicit(max_turn=1e-3)  # the motor turns 25 mrad a step: h halves
+    whole = implicit_stepper(max_turn=1e-3)  # the motor turns 25 mrad a step: h halves
     state = model.initial_state()
     for i in range(50):
         state = whole(model, state, i * dt, dt)
@@ -734,7 +737,7 @@ def test_a_checkpoint_keeps_the_shortened_substep_so_a_resume_repeats_the_run(tm
     path = tmp_path / "r.ckpt.npz"
     save_checkpoint(path, SimpleNamespace(t=50 * dt, step=50, state=state, stepper=whole), 50 * dt)
     step, X, D, P, memory = load_checkpoint(path)
-    resumed = LinearlyImplicit(max_turn=1e-3)
+    resumed = implicit_stepper(max_turn=1e-3)
     resumed.recall(memory)
     a, b = state, State(X, D, P)
     for i in range(step, step + 30):
@@ -759,7 +762,7 @@ def test_a_contact_pair_across_two_clusters_moves_with_its_true_mobility():
 
     data, cfg, model, memory = _stored_run_state("fig8_paper_burst", "motor.body_radius=1")
     dt = cfg.solver.dt
-    stepper = LinearlyImplicit(block=cfg.solver.block, merge=cfg.solver.merge)
+    stepper = implicit_stepper(block=cfg.solver.block, merge=cfg.solver.merge)
     stepper.recall(memory)
     state, t = State(data["X"], data["D"], np.zeros((0, 3))), float(data["t"])
     speeds = []
@@ -767,9 +770,9 @@ def test_a_contact_pair_across_two_clusters_moves_with_its_true_mobility():
         state = stepper(model, state, t, dt)
         t += dt
         speeds.append(np.sqrt((model.rates(state, t)[0] ** 2).sum(axis=1)).max())
-    cluster = stepper._cluster_of[2]  # of the one factorization, at the start
+    cluster = stepper.operator.clusters_of()[2]  # of the one factorization, at the start
     assert stepper.factorizations == int(memory["factorizations"]) + 1
-    assert (cluster[stepper._pairs[:, 0]] != cluster[stepper._pairs[:, 1]]).any()
+    assert (cluster[stepper.operator.pairs[:, 0]] != cluster[stepper.operator.pairs[:, 1]]).any()
     assert stepper.rejected == int(memory["rejected"])
     assert (stepper.remedies == memory["remedies"]).all()
     assert max(speeds) < 300  # um/s; 182 at the start
@@ -799,15 +802,15 @@ def test_through_a_tight_bundle_the_default_stepper_converges_as_the_step_shrink
 
 
 def test_a_lone_rods_loads_show_no_sawtooth_between_refreshes(coarse_run):
-    """`flagsim-bench refresh`: without contact every node's block turns with its triad, so
+    """`flagsim-probe refresh`: without contact every node's block turns with its triad, so
     a factorization 20 steps old follows forward Euler (at a step far below its limit) as
     closely as one fresh at every step, flux and nodes alike (measured: flux within 0.06
     and 0.04 of 4.43 um^3/s); in a bundle the aged one's flux runs +12 off where the fresh
     one's stays within 0.7 (docs/accuracy.md, and
     `test_a_bundle_frame_is_read_just_after_a_refresh`)."""
-    from flagsim.cli.bench import bench_refresh
+    from flagsim.analysis.probes import refresh
 
-    euler, aged, fresh = bench_refresh(coarse_run, None, 2e-4, [20, 1], 1e-7, skip=2)
+    euler, aged, fresh = refresh(coarse_run, None, 2e-4, [20, 1], 1e-7, skip=2).to_dict("records")
     assert euler["stepper"].startswith("euler") and aged["factorizations"] == 2
     assert fresh["factorizations"] == 40
     for row in (aged, fresh):
@@ -816,30 +819,30 @@ def test_a_lone_rods_loads_show_no_sawtooth_between_refreshes(coarse_run):
 
 
 def test_rotation_resistance_of_a_runs_shape_is_converged_in_the_spacing(coarse_run):
-    """`flagsim-bench rotation-resistance`: the run's shape (one coarse rod, eps 0.35 um)
+    """`flagsim-probe rotation-resistance`: the run's shape (one coarse rod, eps 0.35 um)
     turned rigidly needs the same thrust and pumps the same flux at filament spacings of
     0.1 and 0.08 um (eps/ds 3.5 and 4.4), with one flagellum "all" is the first alone, and
     a spacing where the resistance solve turns to noise (eps/ds > 4.5) is refused."""
-    from flagsim.cli.bench import bench_rotation_resistance
+    from flagsim.analysis.probes import rotation_resistance
 
-    rows = bench_rotation_resistance(coarse_run, None, [0.1, 0.08])
+    rows = rotation_resistance(coarse_run, None, [0.1, 0.08]).to_dict("records")
     coarse, coarse_alone, fine, _ = rows
     assert coarse["nodes"] < fine["nodes"] and coarse["flux_um3_s"] == coarse_alone["flux_um3_s"]
     assert abs(fine["thrust_pN"]) > 0 and abs(fine["flux_um3_s"]) > 0
     assert abs(float(coarse["flux_vs_finest_pct"])) < 1.0
     assert abs(float(coarse["thrust_vs_finest_pct"])) < 1.0
     with pytest.raises(ValueError, match="ill-conditioned"):
-        bench_rotation_resistance(coarse_run, None, [0.1, 0.07])
+        rotation_resistance(coarse_run, None, [0.1, 0.07])
 
 
 def test_bundle_motion_reads_a_turning_flagellum_as_mostly_a_rigid_turn(coarse_run):
-    """`flagsim-bench bundle-motion` from a run's checkpoint (one coarse rod spinning up,
+    """`flagsim-probe bundle-motion` from a run's checkpoint (one coarse rod spinning up,
     CCW): seven samples over 0.5-2 ms, it turns the motor's way at under the motor's
     100 Hz, mostly rigidly (the part no rigid motion explains well under the node speed),
     and pushes the fluid away from the motor; a span no sample fits in is refused."""
-    from flagsim.cli.bench import bench_bundle_motion
+    from flagsim.analysis.probes import bundle_motion
 
-    median, low, high = bench_bundle_motion(coarse_run, None, 2e-3, 2.5e-4, 5e-4)
+    median, low, high = bundle_motion(coarse_run, None, 2e-3, 2.5e-4, 5e-4).to_dict("records")
     assert median["samples"] == 7 and [r[""] for r in (median, low, high)] == [
         "median",
         "10 %",
@@ -849,7 +852,7 @@ def test_bundle_motion_reads_a_turning_flagellum_as_mostly_a_rigid_turn(coarse_r
     assert median["not_rigid_um_s"] < 0.2 * median["node_speed_um_s"]
     assert median["thrust_pN"] > 0 and median["flux_um3_s"] > 0
     with pytest.raises(ValueError, match="no sample"):
-        bench_bundle_motion(coarse_run, None, 1e-4, 2.5e-4, 5e-4)
+        bundle_motion(coarse_run, None, 1e-4, 2.5e-4, 5e-4)
 
 
 def test_a_step_override_keeps_the_time_of_a_runs_checkpoint(coarse_run):
@@ -858,9 +861,10 @@ def test_a_step_override_keeps_the_time_of_a_runs_checkpoint(coarse_run):
     new step (the motors' angle would jump)."""
     from omegaconf import OmegaConf
 
-    from flagsim.cli.bench import _run_state
+    from flagsim.analysis.probes import run_state
 
     run_dt = OmegaConf.load(Path(coarse_run) / ".hydra" / "config.yaml").solver.dt
-    config, *_, t = _run_state(coarse_run, None, None, [f"solver.dt={run_dt / 4}"])
+    rs = run_state(coarse_run, None, None, [f"solver.dt={run_dt / 4}"])
+    config, t = rs.config, rs.t
     assert config.solver.dt == pytest.approx(run_dt / 4)
     assert t == pytest.approx(1e-3)

@@ -2,6 +2,7 @@
 command runs from any directory."""
 
 import fnmatch
+import os
 import subprocess
 import sys
 import tomllib
@@ -51,14 +52,15 @@ def test_a_wheel_installed_into_a_fresh_environment_runs_an_experiment(tmp_path)
     wheel = next(wheels.glob("flagsim-*.whl"))
     subprocess.run([python, "-m", "pip", "install", "-q", "--no-deps", wheel], check=True)
     elsewhere.mkdir()
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}  # no checkout on the path
     where = subprocess.run(
         [python, "-c", "import flagsim; print(flagsim.__file__)"],
-        capture_output=True, text=True, cwd=elsewhere, check=True,
+        capture_output=True, text=True, cwd=elsewhere, check=True, env=env,
     ).stdout  # fmt: skip
     assert Path(where).is_relative_to(venv), where  # the wheel's, not the checkout's
     run = subprocess.run(
         [venv / "bin" / "flagsim", "experiment=fig8", "resolution=quick", "t_end=0.01"],
-        capture_output=True, text=True, cwd=elsewhere, timeout=900,
+        capture_output=True, text=True, cwd=elsewhere, timeout=900, env=env,
     )  # fmt: skip
     assert run.returncode == 0, run.stderr[-3000:]
     results = list(elsewhere.glob("outputs/*/*/result.h5"))

@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import ast
 import dataclasses
+import inspect
 import io
 import sys
 import tokenize
@@ -30,6 +31,7 @@ from omegaconf import MISSING, OmegaConf
 
 from flagsim.config import CONF_DIR, compose, schema
 from flagsim.config.build import build_scene_from, flux_disk, to_config
+from flagsim.config.solver import stepper_from
 from flagsim.dynamics.implicit import REMEDY_CAUSES
 from flagsim.dynamics.integrators import INTEGRATORS, make_stepper
 from flagsim.run import run_attrs
@@ -47,8 +49,22 @@ HEADER = "<!-- Written by python docs/reference/generate.py: edit the code it re
 
 def schema_comments() -> dict[tuple[str, str], str]:
     """(dataclass, field) -> the schema's comment for it: the comment lines just above the
-    field and the comment on its line, in that order; (dataclass, "") -> its docstring."""
-    source = Path(schema.__file__).read_text()
+    field and the comment on its line, in that order; (dataclass, "") -> its docstring.  A
+    section mirrored from a stepper's settings (``mirrors``) takes its comments from there."""
+    out = source_comments(Path(schema.__file__))
+    for made in vars(schema).values():
+        cls = getattr(made, "mirrors", None)
+        if isinstance(made, type) and cls is not None:
+            theirs = source_comments(Path(inspect.getsourcefile(cls)))
+            out |= {
+                (made.__name__, f): c for (owner, f), c in theirs.items() if owner == cls.__name__
+            }
+    return out
+
+
+def source_comments(path: Path) -> dict[tuple[str, str], str]:
+    """(class, field) -> the comments of a field of each class in the module at ``path``."""
+    source = path.read_text()
     comments = {
         tok.start[0]: tok.string.lstrip("#").strip()
         for tok in tokenize.generate_tokens(io.StringIO(source).readline)
@@ -295,7 +311,7 @@ def _spec(overrides: dict) -> tuple[FrameSpec, object, object]:
     config = to_config(OmegaConf.merge(cfg, overrides))
     scene = build_scene_from(config)
     sv = config.solver
-    stepper = make_stepper(sv.integrator, scene.eps, sv.tolerance, sv.dt, sv.block)
+    stepper = stepper_from(sv, scene.eps, sv.dt)
     f = config.output.flux
     average = None if f.average_every is None else (1, f.average_every)
     disk = flux_disk(config, scene)

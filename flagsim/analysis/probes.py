@@ -15,6 +15,7 @@ Units: um, s, g; forces in pN, torques in pN nm where a column says so.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -23,11 +24,11 @@ import numpy as np
 import pandas as pd
 from omegaconf import OmegaConf
 
-from flagsim.analysis.internals import implicit_step_map, set_limits
 from flagsim.config import compose
 from flagsim.config.build import build_scene_from, flux_disk, to_config
 from flagsim.config.schema import Config
-from flagsim.dynamics.integrators import make_stepper
+from flagsim.config.solver import stepper_from
+from flagsim.dynamics.implicit import held_step, with_settings
 from flagsim.dynamics.rhs import Model, State
 from flagsim.hydro import Disk, disk_flux
 from flagsim.kernels.rod import rotate_frames
@@ -255,9 +256,8 @@ def step_map(
     model.loads(X, D, t)
     pairs = model.contact_pairs
     cases = [("euler", 1e-7, lambda y: euler(model, y, t, 1e-7))]
-    cases += [
-        (f"implicit, block {b}", dt, implicit_step_map(model, X, D, t, dt, block=b)) for b in blocks
-    ]
+    start = State(X, D, np.zeros((0, 3)))
+    cases += [(f"implicit, block {b}", dt, held_step(model, start, t, dt, block=b)) for b in blocks]
     rows = []
     for name, h, step in cases:
         ev = step_map_eigenvalues(model, X, D, step)
@@ -277,10 +277,10 @@ def step_map(
 def _stepper(config: Config, model, integrator: str, dt: float, refresh=None, memory=None):
     """A stepper of the run's solver settings (``refresh`` steps between refreshes: the
     run's when None), its memory recalled from ``memory``."""
-    sol = config.solver
-    stepper = make_stepper(
-        integrator, model.scene.eps, sol.tolerance, dt, sol.block, refresh or sol.refresh, sol.merge
+    sol = dataclasses.replace(
+        config.solver, integrator=integrator, refresh=refresh or config.solver.refresh
     )
+    stepper = stepper_from(sol, model.scene.eps, dt)
     if memory and hasattr(stepper, "recall"):
         stepper.recall(memory)
     return stepper
@@ -301,8 +301,9 @@ def step_convergence(
     run's state for ``span`` s at each step of ``dts``, and with ``euler`` the paper's
     scheme too (forward Euler at 1e-7 s, float64 sums): every flagellum's tip against the
     finest run's (the last row's) at each output time (``every`` s), and what each cost.
-    ``stepper_settings``: the implicit stepper's own limits that no config key sets
-    (``wobble``, ``first_merge``, ``hold`` ...), to measure what each buys; each of
+    ``stepper_settings``: implicit stepper settings by field name (those of
+    ``solver.implicit.*`` and ``solver.operator.*``: ``wobble``, ``first_merge``, ``hold``
+    ...), over the run's, to measure what each buys; each of
     ``variants`` (more such settings on top) is run at each step, in the order given."""
     if every > span:
         raise ValueError(f"--every {every} s is longer than --span {span} s: no tip to match")
@@ -315,7 +316,7 @@ def step_convergence(
         integrator = integrator or rs.config.solver.integrator
         stepper = _stepper(rs.config, model, integrator, dt)
         if integrator == "implicit":
-            set_limits(stepper, {**(stepper_settings or {}), **variant})
+            stepper = with_settings(stepper, {**(stepper_settings or {}), **variant})
         st, per = rs.state(), round(every / dt)
         ends = model.scene.offsets[1:] - 1
         tips.append([])

@@ -54,7 +54,8 @@ def _parser() -> argparse.ArgumentParser:
         nargs="*",
         default=[],
         metavar="KEY=VALUE",
-        help="the implicit stepper's own limits, e.g. wobble=1e-3 first_merge=16",
+        help="implicit stepper settings by name (of solver.implicit, solver.operator), "
+        "e.g. wobble=1e-3 first_merge=16",
     )
     sc.add_argument(
         "--variants",

@@ -8,7 +8,9 @@ sections.  Units: um, s, g.
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import typing
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -17,7 +19,10 @@ from omegaconf import MISSING
 
 from flagsim.config.checks import nonzero_vector, positive, vector
 from flagsim.config.layouts import LAYOUTS
+from flagsim.config.solver import solver_errors
+from flagsim.dynamics.implicit import ImplicitControl
 from flagsim.dynamics.integrators import INTEGRATORS
+from flagsim.dynamics.operator import OperatorSettings
 from flagsim.model.polymorph import TABLE_I, Form
 from flagsim.simulation.stops import BUNDLE_UM
 
@@ -325,6 +330,31 @@ class DiscretizationConfig:
         return out
 
 
+def mirror(cls: type, name: str, leave_out: tuple[str, ...] = ()) -> type:
+    """A mutable dataclass with the fields, types and defaults of the frozen settings
+    dataclass ``cls`` (but ``leave_out``, which sit elsewhere in the config): the config
+    section the stepper's settings are built from, described once, in ``cls``."""
+    hints = typing.get_type_hints(cls)
+    made = dataclasses.make_dataclass(
+        name,
+        [
+            (f.name, hints[f.name], field(default=f.default))
+            for f in dataclasses.fields(cls)
+            if f.name not in leave_out
+        ],
+    )
+    made.__doc__ = cls.__doc__
+    made.__module__ = __name__
+    made.mirrors = cls
+    return made
+
+
+# the implicit stepper's own settings, under solver.operator and solver.implicit;
+# solver.block, solver.refresh and solver.merge stay above
+OperatorConfig = mirror(OperatorSettings, "OperatorConfig", ("block",))
+ImplicitConfig = mirror(ImplicitControl, "ImplicitConfig", ("refresh", "merge"))
+
+
 @dataclass
 class SolverConfig:
     # time step, s: 5e-6 for the implicit integrator at the paper's physics (flux within 1 %
@@ -357,6 +387,8 @@ class SolverConfig:
     max_strain: float = 1.0  # stop the run if a shear/stretch strain passes this (blow-up guard)
     # dt above the estimated stability limit is refused; true runs it anyway, with a warning
     allow_unstable: bool = False
+    operator: OperatorConfig = field(default_factory=OperatorConfig)  # implicit: what it solves
+    implicit: ImplicitConfig = field(default_factory=ImplicitConfig)  # implicit: its step control
 
     def problems(self) -> list[str]:
         out = positive("solver.dt", self.dt)
@@ -365,12 +397,7 @@ class SolverConfig:
                 f"solver.integrator: unknown {self.integrator!r}; known: {', '.join(INTEGRATORS)}"
             )
         out += positive("solver.tolerance", self.tolerance)
-        if self.block < 2:
-            out.append(f"solver.block must be at least 2 nodes, got {self.block}")
-        if self.refresh < 1:
-            out.append(f"solver.refresh must be at least 1 step, got {self.refresh}")
-        if self.merge < 1:
-            out.append(f"solver.merge must be at least 1 block, got {self.merge}")
+        out += solver_errors(self)  # the ranges the stepper's settings check
         if self.precision not in ("float64", "float32"):
             out.append(f"solver.precision: {self.precision!r} is not float64 or float32")
         if self.backend not in ("auto", "cpu", "cuda"):

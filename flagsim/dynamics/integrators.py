@@ -2,29 +2,24 @@
 
 from __future__ import annotations
 
-from flagsim.dynamics.implicit import LinearlyImplicit
+from flagsim.dynamics.implicit import implicit_stepper
 from flagsim.dynamics.steppers import STEPPERS, Adaptive, Stepper
 
 INTEGRATORS = (*STEPPERS, "adaptive", "implicit")
 
 
 def make_stepper(
-    integrator: str,
-    eps: float,
-    tolerance: float,
-    first_step: float,
-    block: int = 32,
-    refresh: int = 50,
-    merge: int = 16,
+    integrator: str, eps: float, tolerance: float, first_step: float, **settings
 ) -> Stepper:
     """The stepper named ``integrator``.
 
-    ``adaptive`` starts at ``first_step`` (s) with local error ``tolerance`` (um, eps the blob);
-    ``implicit`` keeps the mobility within clusters of blocks of ``block`` nodes, grown up
-    to ``merge`` blocks where needed, and refreshes its Jacobian every ``refresh`` steps.
+    ``adaptive`` starts at ``first_step`` (s) with local error ``tolerance`` (um, eps the
+    blob); ``implicit`` has the ``settings`` named (fields of its frozen settings, the rest
+    at their defaults: :func:`~flagsim.dynamics.implicit.implicit_stepper`).
+    :func:`flagsim.config.solver.stepper_from` builds a stepper from a config.
     """
     if integrator == "adaptive":
         return Adaptive(tolerance, first_step, eps)
     if integrator == "implicit":
-        return LinearlyImplicit(block=block, refresh=refresh, merge=merge)
+        return implicit_stepper(**settings)
     return STEPPERS[integrator]

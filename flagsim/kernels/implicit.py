@@ -6,7 +6,7 @@ that come near them).  Principal submatrices of a positive definite matrix are p
 definite, so M_c is too, which is what keeps the step stable (a band or a distance cut-off of
 M is indefinite).  J is the rods' load Jacobian, block-tridiagonal along each rod
 (:func:`flagsim.kernels.rod.load_jacobian`); the contacts' stiffness is added apart, as
-low-rank terms (flagsim.dynamics.implicit.ContactBasis), whose columns
+low-rank terms (flagsim.dynamics.operator.ContactBasis), whose columns
 :func:`contact_columns` gives.  Unknowns are ordered node by node as
 (dX: 3, dtheta: 3).  A is block diagonal by cluster but for the rod's elastic coupling
 across a cluster's ends: :func:`cluster_blocks` writes the dense blocks for LAPACK and the

@@ -182,6 +182,44 @@ def rotate_frames(D, w, dt, out):  # pragma: no cover - compiled
 
 
 @nb.njit(**_JIT)
+def turn_segments(X, dq, offsets, out):  # pragma: no cover - compiled
+    """out <- X moved by the increments dq (N, 6) (dX, rotation vector), each segment turned
+    exactly where the increments turn it.
+
+    Added node by node, a segment t = X[k+1] - X[k] that turns by theta stretches to
+    |t + theta x t| = |t| (1 + |theta x t|^2 / 2 |t|^2): a rod spinning at 100 Hz is stretched
+    by (omega h)^2 / 2 a step, 2e-3 at h = 1e-4 s, ten times the strain its free end bears,
+    and its stiff stretch answers.  Here each segment is turned exactly (Rodrigues) by the
+    mean of its two nodes' rotation increments, plus the rest of its change, dt - theta x t,
+    and the rod is rebuilt from its first node outward: the same increments to first order,
+    a rigid turn exact.  ``offsets`` (F + 1,) delimit the rods.
+    """
+    for f in range(offsets.size - 1):
+        lo, hi = offsets[f], offsets[f + 1]
+        for c in range(3):
+            out[lo, c] = X[lo, c] + dq[lo, c]
+        for k in range(lo, hi - 1):
+            tx, ty, tz = X[k + 1, 0] - X[k, 0], X[k + 1, 1] - X[k, 1], X[k + 1, 2] - X[k, 2]
+            ax = 0.5 * (dq[k, 3] + dq[k + 1, 3])
+            ay = 0.5 * (dq[k, 4] + dq[k + 1, 4])
+            az = 0.5 * (dq[k, 5] + dq[k + 1, 5])
+            th2 = ax * ax + ay * ay + az * az
+            if th2 < 1e-8:  # Taylor series of sin(t)/t - 1 and (1 - cos t)/t^2
+                s1 = -th2 / 6.0 + th2 * th2 / 120.0
+                c1 = 0.5 - th2 / 24.0 + th2 * th2 / 720.0
+            else:
+                th = math.sqrt(th2)
+                s1 = math.sin(th) / th - 1.0
+                c1 = (1.0 - math.cos(th)) / th2
+            cx, cy, cz = ay * tz - az * ty, az * tx - ax * tz, ax * ty - ay * tx
+            ccx, ccy, ccz = ay * cz - az * cy, az * cx - ax * cz, ax * cy - ay * cx
+            # the increment's own change of the segment, and the turn beyond theta x t
+            out[k + 1, 0] = out[k, 0] + tx + dq[k + 1, 0] - dq[k, 0] + s1 * cx + c1 * ccx
+            out[k + 1, 1] = out[k, 1] + ty + dq[k + 1, 1] - dq[k, 1] + s1 * cy + c1 * ccy
+            out[k + 1, 2] = out[k, 2] + tz + dq[k + 1, 2] - dq[k, 2] + s1 * cz + c1 * ccz
+
+
+@nb.njit(**_JIT)
 def hold_motors(X, D, nodes, position, base, angle):  # pragma: no cover - compiled
     """Motor constraint: X[nodes[i]] = position[i]; D[nodes[i]] = base[i] turned by angle[i].
 
