@@ -16,7 +16,8 @@
   integrators  error against cost of Euler and Heun
 
 Each prints a Markdown table of medians with the CPU it ran on.  ``--against REV`` times
-the same benchmark on a git worktree of REV too, alternating the two checkouts
+the same benchmark on a git worktree of REV too (by REV's own benchmarks/, so each
+checkout is timed through its own interface), alternating the two checkouts
 ``--rounds`` times (each in its own process, the same inputs), and adds the ratios of
 this checkout's medians to REV's (new / old: below 1 a time got shorter, above 1 a rate
 got higher).  Benchmarks run on the flagsim this script's checkout holds, not an
@@ -68,11 +69,12 @@ def _options(a: argparse.Namespace) -> dict:
 
 
 def _rows_of(tree: Path, argv: list[str]) -> list[dict]:
-    """The rows of one benchmark run on the flagsim of checkout ``tree``, in a process of
-    its own."""
+    """The rows of one benchmark run on the flagsim of checkout ``tree`` by that
+    checkout's own benchmark (this one's where it has none), in a process of its own."""
     env = os.environ | {"PYTHONPATH": str(tree)}
+    script = tree / "benchmarks" / "run.py"
     out = subprocess.run(
-        [sys.executable, str(Path(__file__)), "--json", *argv],
+        [sys.executable, str(script if script.exists() else Path(__file__)), "--json", *argv],
         env=env,
         cwd=ROOT,
         capture_output=True,
