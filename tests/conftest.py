@@ -117,10 +117,27 @@ def stored(name: str, *overrides: str) -> Stored:
     return Stored(data, rs.config, rs.model, rs.memory)
 
 
+PAPER_SPACING = {"discretization": {"ds": 0.03, "eps_over_ds": 3.5}}  # Table II's
+
+
+def saved_state(name: str, layout: str = "ring", precision: str = "float32"):
+    """tests/data/NAME.npz, a state of four flagella at the paper's spacing in ``layout``
+    (Fig. 8's ring, or Fig. 12's central one): (a model of that scene with sums in
+    ``precision``, the state, its time in s)."""
+    from flagsim.config.build import build_scene_from, to_config
+    from flagsim.dynamics.rhs import Model, State
+
+    data = np.load(DATA / f"{name}.npz")
+    scene = {"layout": layout, "n": 4} if layout == "ring" else {"layout": layout}
+    model = Model(build_scene_from(to_config({"scene": scene, **PAPER_SPACING})), precision)
+    return model, State(data["X"].copy(), data["D"].copy(), np.zeros((0, 3))), float(data["t"])
+
+
 def replay(model, stepper, state, t: float, dt: float, steps: int, each=None):
     """(state, t) after ``steps`` steps of ``stepper`` from ``state`` at time ``t`` (s),
     ``each(state, t)`` called after every step (the model then holds that step's loads and
-    strains); a true return from it ends the replay there."""
+    strains); a true return from it ends the replay there.  ``state`` itself is left as it is."""
+    state = dataclasses.replace(state, X=state.X.copy(), D=state.D.copy(), P=state.P.copy())
     for _ in range(steps):
         state = stepper(model, state, t, dt)
         t += dt

@@ -18,7 +18,7 @@ from flagsim.hydro import rs_velocities
 from flagsim.kernels.rod import loads, rotate_frames
 from flagsim.kernels.stokes import pair_mobility
 
-from .conftest import straight
+from .conftest import replay, saved_state, straight
 from .test_steppers import run_to
 
 SHORT = {"flagellum": {"filament": {"length": 2.94}}, "discretization": {"ds": 0.1}}
@@ -352,14 +352,11 @@ def test_flagella_crossing_near_the_central_one_need_clusters_of_128_nodes():
     from flagsim.analysis.probes import step_map_eigenvalues
     from flagsim.dynamics.implicit import held_step
 
-    data = np.load(Path(__file__).parent / "data" / "fig12_crossing.npz")
-    cfg = {"scene": {"layout": "central"}, "discretization": {"ds": 0.03, "eps_over_ds": 3.5}}
-    model = Model(build_scene_from(to_config(cfg)), "float64")
-    X, D, t = data["X"], data["D"], float(data["t"])
+    model, start, t = saved_state("fig12_crossing", "central", "float64")
     low = {}
     for merge in (4, 8):
-        step = held_step(model, State(X, D, np.zeros((0, 3))), t, 5e-6, block=16, merge=merge)
-        low[merge] = step_map_eigenvalues(model, X, D, step).real.min()
+        step = held_step(model, start, t, 5e-6, block=16, merge=merge)
+        low[merge] = step_map_eigenvalues(model, start.X, start.D, step).real.min()
     assert low[4] < -1.01
     assert low[8] > -1.005
 
@@ -635,14 +632,11 @@ def test_a_tight_bundle_needs_blocks_of_32_nodes():
     from flagsim.analysis.probes import step_map_eigenvalues
     from flagsim.dynamics.implicit import held_step
 
-    data = np.load(Path(__file__).parent / "data" / "fig8_tight_bundle.npz")
-    cfg = {"scene": {"layout": "ring", "n": 4}, "discretization": {"ds": 0.03, "eps_over_ds": 3.5}}
-    model = Model(build_scene_from(to_config(cfg)), "float64")
-    X, D, t = data["X"], data["D"], float(data["t"])
+    model, start, t = saved_state("fig8_tight_bundle", precision="float64")
     low = {}
     for block, merge in ((16, 8), (32, 4)):
-        step = held_step(model, State(X, D, np.zeros((0, 3))), t, 5e-6, block=block, merge=merge)
-        low[block] = step_map_eigenvalues(model, X, D, step).real.min()
+        step = held_step(model, start, t, 5e-6, block=block, merge=merge)
+        low[block] = step_map_eigenvalues(model, start.X, start.D, step).real.min()
     assert low[16] < -1.1
     assert low[32] > -1.005
 
@@ -653,17 +647,12 @@ def test_a_step_map_past_minus_one_is_caught_and_the_substep_shortened():
     (three, pushing new points too deep into contact); watched, its growing velocity jump
     halves the substep while the mode is still ~1e-2 eps (twice in 60 steps), and the run
     goes on with fewer rejections (one; none while nodes in contact kept the lab frame)."""
-    data = np.load(Path(__file__).parent / "data" / "fig8_tight_bundle.npz")
-    cfg = {"scene": {"layout": "ring", "n": 4}, "discretization": {"ds": 0.03, "eps_over_ds": 3.5}}
-    model = Model(build_scene_from(to_config(cfg)), "float32")
+    model, start, t0 = saved_state("fig8_tight_bundle")
     dt, steps = 5e-6, 60
     ends = {}
     for wobble in (np.inf, ImplicitControl().wobble):
         stepper = implicit_stepper(block=16, merge=8, first_merge=8, wobble=wobble)
-        state, t = State(data["X"].copy(), data["D"].copy(), np.zeros((0, 3))), float(data["t"])
-        for _ in range(steps):
-            state = stepper(model, state, t, dt)
-            t += dt
+        state, t = replay(model, stepper, start, t0, dt, steps)
         model.loads(state.X, state.D, t)
         ends[wobble] = (stepper, np.abs(model.sigma).max())
     (unwatched, _), (watched, strain) = ends.values()
@@ -700,18 +689,16 @@ def test_clusters_grow_before_the_substep_shortens():
     substep, which is back at 5 us after ``hold`` substeps (here 20), where clusters held
     at 8 blocks from the start take substeps down to 6e-7 s (the test above).  Grown, they
     stay: shrunk back in a bundle that lasts, they would let its modes grow again."""
-    data = np.load(Path(__file__).parent / "data" / "fig8_tight_bundle.npz")
-    cfg = {"scene": {"layout": "ring", "n": 4}, "discretization": {"ds": 0.03, "eps_over_ds": 3.5}}
-    model = Model(build_scene_from(to_config(cfg)), "float32")
+    model, state, t = saved_state("fig8_tight_bundle")
     dt, steps = 5e-6, 60
     stepper = implicit_stepper(block=16, first_merge=4, merge=32, hold=20)
-    state, t = State(data["X"].copy(), data["D"].copy(), np.zeros((0, 3))), float(data["t"])
     blocks, shortened = [], []
-    for _ in range(steps):
-        state = stepper(model, state, t, dt)
-        t += dt
+
+    def watch(state, t):
         blocks.append(stepper.cluster_blocks)
         shortened.append(stepper.h < dt)
+
+    replay(model, stepper, state, t, dt, steps, watch)
     grown = next(i for i, b in enumerate(blocks) if b > 4)
     assert grown < steps - 20 and (np.diff(blocks) >= 0).all()  # never shrunk after
     assert all(b == 32 for b, short in zip(blocks, shortened, strict=True) if short)
@@ -785,15 +772,11 @@ def test_through_a_tight_bundle_the_default_stepper_converges_as_the_step_shrink
     against 0.625 us, 1.5x and 2.2x at 5 and 2.5 us where a clean first order gives 2.3x
     and 3x).  While nodes in contact kept the lab frame with their rod blocks,
     5 us ended 0.0018 um off (docs/accuracy.md)."""
-    data = np.load(Path(__file__).parent / "data" / "fig8_tight_bundle.npz")
-    cfg = {"scene": {"layout": "ring", "n": 4}, "discretization": {"ds": 0.03, "eps_over_ds": 3.5}}
-    model = Model(build_scene_from(to_config(cfg)), "float32")
+    model, start, t0 = saved_state("fig8_tight_bundle")
     ends = {}
     for dt in (5e-6, 2.5e-6, 1.25e-6):
         stepper = LinearlyImplicit()
-        state, t0 = State(data["X"].copy(), data["D"].copy(), np.zeros((0, 3))), float(data["t"])
-        for i in range(round(5e-4 / dt)):
-            state = stepper(model, state, t0 + i * dt, dt)
+        state, _ = replay(model, stepper, start, t0, dt, round(5e-4 / dt))
         assert stepper.rejected == 0
         ends[dt] = state.X
     gap = {dt: np.abs(ends[dt] - ends[1.25e-6]).max() for dt in (5e-6, 2.5e-6)}

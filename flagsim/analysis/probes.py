@@ -16,6 +16,7 @@ Units: um, s, g; forces in pN, torques in pN nm where a column says so.
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -31,6 +32,7 @@ from flagsim.config.solver import stepper_from
 from flagsim.dynamics.implicit import held_step, with_settings
 from flagsim.dynamics.rhs import Model, State
 from flagsim.hydro import Disk, disk_flux
+from flagsim.kernels.contact import close_pairs
 from flagsim.kernels.rod import rotate_frames
 from flagsim.simulation.checkpoint import checkpoint_path
 from flagsim.simulation.diagnostics import stepper_counts
@@ -300,16 +302,24 @@ def step_convergence(
     """The run's stepper (its solver config with ``overrides``, step control on) from a
     run's state for ``span`` s at each step of ``dts``, and with ``euler`` the paper's
     scheme too (forward Euler at 1e-7 s, float64 sums): every flagellum's tip against the
-    finest run's (the last row's) at each output time (``every`` s), and what each cost.
-    ``stepper_settings``: implicit stepper settings by field name (those of
-    ``solver.implicit.*`` and ``solver.operator.*``: ``wobble``, ``first_merge``, ``hold``
-    ...), over the run's, to measure what each buys; each of
-    ``variants`` (more such settings on top) is run at each step, in the order given."""
+    finest run's (the last row's) at each output time (``every`` s), the mean flux through
+    the run's disk at those times against the finest run's, the closest approach of two
+    flagella (um; inf: none within 2 D_m) and the largest shear/stretch strain at those
+    times, and what each cost.  ``stepper_settings``: implicit stepper settings by field
+    name (those of ``solver.implicit.*`` and ``solver.operator.*``: ``wobble``,
+    ``first_merge``, ``hold`` ...), over the run's, to measure what each buys; each of
+    ``variants`` (more such settings on top) is run at each step, in the order given, or
+    at its own step where it names one (``dt``)."""
     if every > span:
         raise ValueError(f"--every {every} s is longer than --span {span} s: no tip to match")
-    cases = [(None, dt, None, v) for dt in sorted(dts, reverse=True) for v in variants]
+    cases = []
+    for v in variants:
+        own = {k: x for k, x in v.items() if k != "dt"}
+        steps = [float(v["dt"])] if "dt" in v else sorted(dts, reverse=True)
+        cases += [(None, dt, None, own) for dt in steps]
+    cases.sort(key=lambda case: -case[1])  # the finest last
     cases += [("euler", 1e-7, "float64", {})] if euler else []
-    tips, rows = [], []
+    tips, fluxes, rows = [], [], []
     for integrator, dt, precision, variant in cases:
         rs = run_state(run, state, precision, overrides)
         model = rs.model
@@ -318,13 +328,23 @@ def step_convergence(
         if integrator == "implicit":
             stepper = with_settings(stepper, {**(stepper_settings or {}), **variant})
         st, per = rs.state(), round(every / dt)
-        ends = model.scene.offsets[1:] - 1
+        sc = model.scene
+        ends, disk = sc.offsets[1:] - 1, flux_disk(rs.config, sc)
         tips.append([])
-        start = time.perf_counter()
+        fluxes.append([])
+        closest, strain, spent = math.inf, 0.0, 0.0
         for i in range(round(span / dt)):
+            start = time.perf_counter()
             st = stepper(model, st, rs.t + i * dt, dt)
+            spent += time.perf_counter() - start
             if (i + 1) % per == 0:
+                t = rs.t + (i + 1) * dt
                 tips[-1].append(st.X[ends].copy())
+                model.loads(st.X, st.D, t)
+                srcs = model.sources(st.X)
+                fluxes[-1].append(sum(disk_flux(disk, *p, sc.fluid.viscosity) for p in srcs))
+                strain = max(strain, float(np.abs(model.sigma).max()))
+                closest = min(closest, _closest(st.X, sc))
         counts = stepper_counts(stepper)
         rows.append(
             {
@@ -342,14 +362,28 @@ def step_convergence(
                 "step_control": remedy_counts(counts["remedies"]).removeprefix("; step control: ")
                 if "remedies" in counts
                 else "",
-                "wall_s": round(time.perf_counter() - start, 1),
+                "wall_s": round(spent, 1),
+                "closest_um": closest,
+                "max_strain": strain,
             }
         )
-    finest = np.array(tips[-1])
-    for row, tip in zip(rows, tips, strict=True):
+    finest, finest_flux = np.array(tips[-1]), np.mean(fluxes[-1])
+    for row, tip, flux in zip(rows, tips, fluxes, strict=True):
         gap = np.linalg.norm(np.array(tip) - finest, axis=-1)
         row["tip_vs_finest_um"] = " ".join(f"{g:.3g}" for g in gap.max(axis=-1))
+        row["flux_mean_um3_s"] = float(np.mean(flux))
+        row["flux_vs_finest"] = float(np.mean(flux) / finest_flux - 1)
     return pd.DataFrame(rows)
+
+
+def _closest(X: np.ndarray, sc) -> float:
+    """The least distance between points of two flagella (um), inf beyond 2 D_m."""
+    if sc.n_flagella < 2:
+        return math.inf
+    pairs = close_pairs(X, sc.owner, 2 * sc.contact.distance)
+    if len(pairs) == 0:
+        return math.inf
+    return float(np.linalg.norm(X[pairs[:, 0]] - X[pairs[:, 1]], axis=1).min())
 
 
 def refresh(

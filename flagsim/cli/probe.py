@@ -62,7 +62,8 @@ def _parser() -> argparse.ArgumentParser:
         nargs="*",
         default=[],
         metavar="KEY=VALUE[,KEY=VALUE]",
-        help="run each step with each of these limits on top of --stepper, e.g. hold=100 hold=1000",
+        help="run each step with each of these limits on top of --stepper, e.g. hold=100 "
+        "hold=1000; one naming dt runs at that step only, e.g. turn_segments=true,dt=4e-5",
     )
     sc.add_argument("overrides", nargs="*", help="config changes, e.g. solver.refresh=100")
     rf = probe("refresh", "a run's flux between the implicit stepper's refreshes, against Euler")
