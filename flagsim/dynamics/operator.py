@@ -105,16 +105,13 @@ class ClusterLU:
     it) is factored dense in place by LAPACK, in the blocks' precision, and the coupling
     entries (COO ``rows``, ``cols``, ``vals``) by the Woodbury identity, A^-1 b = y - Z S^-1
     y[c], y = B^-1 b, Z = B^-1 U, S = I + Z[c] (c the coupling columns; Z and S in float64,
-    each column of Z kept only in the cluster it touches).  Which code substitutes is
-    measured (AMD EPYC, one thread, float32 factors): a substep's one right-hand side goes
-    to LAPACK's getrs on a big cluster (Fig. 12's bundle, clusters of up to 512 nodes: 6.3
-    and 9.4 ms a solve against 10.4 and 19.3 by the Numba loops; its sums in float32 move
-    the solution by 2e-5-5e-5 of its size, inside the float32 factors' own ~1e-4), to the
-    Numba loops on the small ones (where a Python call each would cost more than its
-    solve), and so do several right-hand sides; a contact basis' columns, all on one
-    cluster, to LAPACK (:meth:`solve_within`: 22-25 ms for 3-9 columns against 29-63 by
-    the loops).  (flagsim keeps BLAS to one thread unless the user chose: BLAS threads
-    left spinning slow the flow sums after.)
+    each column of Z kept only in the cluster it touches).  A single right-hand side is
+    substituted by LAPACK's getrs on a big cluster and by Numba loops on the small ones
+    (where a Python call each would cost more than its solve); several right-hand sides by
+    the Numba loops; a contact basis' columns, all on a few clusters, by LAPACK's BLAS-3
+    triangular solves (:meth:`solve_within`): whichever is the faster for that shape
+    (``python benchmarks/run.py substep`` times a substep's parts).  flagsim keeps BLAS to
+    one thread unless the user chose: BLAS threads left spinning slow the flow sums after.
     Against a dense solve of the same A: the same solution to
     1e-10 in float64; in float32 the dense blocks' within ~1e-4 of float64's, far inside the
     step's own error.  Raises numpy.linalg.LinAlgError if a block is singular.
