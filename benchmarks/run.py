@@ -14,6 +14,8 @@
   stability    largest stable step per integrator against the estimate (--implicit:
                the implicit stepper's, per block size; --plot PNG)
   integrators  error against cost of Euler and Heun
+  swimmer      wall per simulated second of a free-swimming cell against the same
+               flagella held, tethered on a cell body, and on point motors
 
 Each prints a Markdown table of medians with the CPU it ran on.  ``--against REV`` times
 the same benchmark on a git worktree of REV too (by REV's own benchmarks/, so each
@@ -36,9 +38,13 @@ import sys
 import tempfile
 from pathlib import Path
 
+import flagsim  # noqa: F401 - before numpy, which the benchmarks import: its one BLAS thread
+
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
-BENCHMARKS = ("kernel", "peak", "step", "split", "speedup", "substep", "stability", "integrators")
+BENCHMARKS = (
+    "kernel", "peak", "step", "split", "speedup", "substep", "stability", "integrators", "swimmer"
+)  # fmt: skip
 
 
 def _parser() -> argparse.ArgumentParser:

@@ -5,9 +5,10 @@
     python experiments/figures.py fig10 multirun/.../summary.csv
     python experiments/figures.py fig9b RESULT_N1.h5 RESULT_N2.h5 ...  # each run's last frame
     python experiments/figures.py fig14 RESULT_FIG12.h5 RESULT_FIG13.h5
+    python experiments/figures.py trajectory RESULT_SWIMMER.h5 ...     # a swimming cell's path
 
 Sweep figures (4a, 4b, 7, 10, 11) read the table of ``flagsim-collect``; time-series figures
-(5, 6, 8, 9, 9b, 14) read result files.
+(5, 6, 8, 9, 9b, 14, trajectory) read result files.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from flagsim.analysis.metrics import excursions, frame_flux, tips_to
+from flagsim.analysis.metrics import body_axis, excursions, frame_flux, tips_to
 
 
 def _open(path):
@@ -182,6 +183,36 @@ def fig14(datasets, axes, names):
         ax.legend()
 
 
+def trajectory(datasets, axes, names):
+    """A swimming cell's path and pace: its centre's path projected on the plane of its
+    start axis and the direction it drifts most across it (left, the body's outline at the
+    first and last frame); its speed along its axis and its roll rate about it over time
+    (right)."""
+    path, pace = axes
+    for ds, name in zip(datasets, names, strict=True):
+        c, t = ds.body_center.values, ds.time.values
+        ahead = body_axis(ds)
+        along = ahead[0] / np.linalg.norm(ahead[0])
+        drift = c - c[0] - np.outer((c - c[0]) @ along, along)
+        side = drift[-1] / np.linalg.norm(drift[-1]) if np.linalg.norm(drift[-1]) > 0 else None
+        if side is None:
+            side = np.cross(along, [1.0, 0.0, 0.0] if abs(along[0]) < 0.9 else [0.0, 1.0, 0.0])
+            side /= np.linalg.norm(side)
+        (line,) = path.plot((c - c[0]) @ side, (c - c[0]) @ along, label=name)
+        speed = np.sum(ds.body_velocity.values * ahead, axis=1)
+        roll = np.sum(ds.body_angular_velocity.values * ahead, axis=1) / (2 * np.pi)
+        pace.plot(t, speed, color=line.get_color(), label=f"{name}: speed along the axis")
+        pace.plot(t, roll, color=line.get_color(), ls=":", label=f"{name}: roll rate (Hz)")
+    path.set_xlabel("across the start axis (um)")
+    path.set_ylabel("along the start axis (um)")
+    path.set_aspect("equal", adjustable="datalim")
+    path.set_title("path of the body's centre")
+    pace.set_xlabel("t (s)")
+    pace.set_ylabel("um/s and Hz")
+    pace.axhline(0.0, color="0.7", lw=0.5)
+    pace.legend(fontsize=7)
+
+
 def snapshots(fig, panels):
     """One 3-D panel per (dataset, time, title): every flagellum's centreline then, the
     panels' x and y on one scale, each centred on its frame, so their widths compare."""
@@ -204,7 +235,8 @@ def main(argv=None):
     p = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    p.add_argument("figure", choices=[*TABLES, "fig5", "fig6", "fig8", "fig9", "fig9b", "fig14"])
+    series = ["fig5", "fig6", "fig8", "fig9", "fig9b", "fig14", "trajectory"]
+    p.add_argument("figure", choices=[*TABLES, *series])
     p.add_argument("inputs", nargs="+", type=Path)
     p.add_argument("-o", "--output", type=Path)
     a = p.parse_args(argv)
@@ -226,6 +258,9 @@ def main(argv=None):
     elif a.figure == "fig9":
         fig, ax = plt.subplots(figsize=(6, 4.5))
         fig9([_open(i) for i in a.inputs], ax, _names(a.inputs))
+    elif a.figure == "trajectory":
+        fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
+        trajectory([_open(i) for i in a.inputs], axes, _names(a.inputs))
     else:
         fig, axes = plt.subplots(1, len(a.inputs), figsize=(6 * len(a.inputs), 4.5))
         fig14([_open(i) for i in a.inputs], axes, _names(a.inputs))

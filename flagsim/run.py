@@ -8,6 +8,7 @@ import warnings
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import xarray as xr
 from omegaconf import DictConfig, OmegaConf
 
@@ -15,6 +16,7 @@ import flagsim
 from flagsim.config.build import ConfigError, build_scene_from, flux_disk, to_config
 from flagsim.config.schema import Config
 from flagsim.config.solver import stepper_from
+from flagsim.dynamics.body import BodyState
 from flagsim.dynamics.rhs import Model, State, cuda_available, resolve_backend, simulated_cuda
 from flagsim.dynamics.stability import euler_limit, step_limit
 from flagsim.restart import bundled_since, starting_point
@@ -104,7 +106,8 @@ def simulate(
             "copied into its own result file: give simulate() an output"
         )
     if point is not None:
-        step0, state = point.step, State(point.X, point.D, point.P)
+        body = resumed_body(point, scene)
+        step0, state = point.step, State(point.X, point.D, point.P, body, point.drive)
         if hasattr(stepper, "recall"):
             stepper.recall(point.stepper)
         if spec.average is not None:
@@ -141,6 +144,19 @@ def simulate(
         return writer.dataset(attrs)
     with xr.open_dataset(output, engine="h5netcdf") as ds:
         return ds.load()
+
+
+def resumed_body(point, scene) -> BodyState | None:
+    """The cell body's pose a checkpoint holds (None: a scene without a body); ConfigError
+    if the scene has one and the checkpoint none."""
+    if scene.body is None:
+        return None
+    if not point.body:
+        raise ConfigError(
+            "the checkpoint holds no cell body's pose, but body.shape is set: it was written "
+            "by a run without a body"
+        )
+    return BodyState(**{k: np.array(v, float) for k, v in point.body.items()})
 
 
 def backend(requested: str) -> str:

@@ -64,6 +64,32 @@ BAD = [
         ],
         r"axes cancel",
     ),
+    (
+        "a motor off the swimmer's body",
+        ["experiment=swimmer", "scene.layout=single"],
+        r"flagellum 0 \(scene\.layout = single\)\.position .* 1 um inside the body surface",
+    ),
+    (
+        "a flagellum starting inside the cell's body",
+        ["experiment=ecoli", "body.tilt=89"],
+        r"flagellum 2's points\[\d+\] .* inside the cell body",
+    ),
+    (
+        "a swimmer's body smaller than the blob",
+        ["experiment=swimmer", "body.radius=0.1"],
+        r"body: the body's narrowest radius \(0\.1 um.*\(eps = 0\.105",
+    ),
+    (
+        "a motor torque beside its rate",
+        ["motor.torque=1000"],
+        r"motor\.torque \(1000\.0 pN nm\) and motor\.rate \(100\.0 Hz\) are both set",
+    ),
+    ("a body of an unknown shape", ["body.shape=cube"], r"body\.shape: unknown shape 'cube'"),
+    (
+        "a body wider than long",
+        ["body.shape=spheroid", "body.width=3"],
+        r"body\.width \(3\.0 um\) must not exceed body\.length",
+    ),
     ("flagella overlapping at the start", ["scene=ring", "scene.radius=0.01"], r"overlap"),
     ("two flagella 0.05 um apart", ["scene=parallel", "scene.separation=0.05"], r"overlap"),
     (

@@ -259,6 +259,34 @@ def frame_flux(ds: xr.Dataset) -> np.ndarray:
     return np.where(np.isfinite(mean), mean, flux)
 
 
+def body_axis(ds: xr.Dataset) -> np.ndarray:
+    """(time, 3) the cell body's axis in the lab frame: its body frame's +z, from its rear
+    pole to its front, by ``body_quaternion``."""
+    w, x, y, z = np.moveaxis(ds.body_quaternion.values, -1, 0)
+    return np.stack([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)], axis=-1)
+
+
+def swimming(ds: xr.Dataset, when: np.ndarray) -> dict:
+    """A swimming cell's measures over the frames ``when`` (bool, time): its mean speed, the
+    net displacement of its centre over their span (um/s: the wobble of a turn averaged
+    out); the body's mean roll rate about its axis (Hz; < 0 against the axis); the bundle's
+    rate in the lab frame about the rear-pointing axis, the motors' mean rate relative to
+    the body less the body's roll (Hz: what a camera sees the flagella turn at; for motors
+    pointing off the rear, as on a peritrichous cell's side, an estimate)."""
+    t, center = ds.time.values[when], ds.body_center.values[when]
+    span = t[-1] - t[0] if t.size > 1 else np.nan
+    speed = float(np.linalg.norm(center[-1] - center[0]) / span) if t.size > 1 else np.nan
+    axis, spin = body_axis(ds)[when], ds.body_angular_velocity.values[when]
+    roll = float(np.mean(np.sum(spin * axis, axis=-1)) / (2 * np.pi))
+    motor_rate = float(np.nanmean(ds.motor_rate.values[when]))
+    # the motors point out of the body's rear (along -axis): about them it rolls at -roll
+    return {
+        "mean_swim_speed_um_s": speed,
+        "body_roll_rate_hz": roll,
+        "bundle_rate_hz": motor_rate - roll,
+    }
+
+
 def summary(ds: xr.Dataset, meet: float = MEET_UM, bundle: float = BUNDLE_UM) -> dict:
     """Metrics of one run: steady flux and energies, axis tilt, bundle onset and completion,
     tips.  A result without frames (a job killed before its first) says so, and nothing
@@ -285,6 +313,8 @@ def summary(ds: xr.Dataset, meet: float = MEET_UM, bundle: float = BUNDLE_UM) ->
         row["mean_motor_torque_pN_nm"] = 1e6 * float(torque)  # 1 g um2/s2 = 1e6 pN nm
     if "n_hook_segments" in ds.attrs:
         row["max_hook_angle_deg"] = _max(hook_angle_deg(ds))
+    if "body_center" in ds:
+        row.update(swimming(ds, late))
     if tips.shape[1]:
         onset = first_time(t, closest_approach(ds) <= meet)
         done = first_time(t, all_pairs_near(ds, bundle))

@@ -486,7 +486,7 @@ def bundle_motion(
         t = t0 + (i + 1) * dt
         if (i + 1) % per or t - t0 < skip - 1e-12:
             continue
-        V, _, _ = model.rates(st, t)
+        V = model.rates(st, t)[0]
         _, omega, rest = rigid_motion(st.X[filament], V[filament])
         elastic = (model.g - model.g_contact)[filament].sum(0)
         samples.append(

@@ -18,6 +18,7 @@ from flagsim.config.layouts import LAYOUTS
 from flagsim.config.schema import Config, FlagellumSlot
 from flagsim.hydro import Disk
 from flagsim.kernels.contact import close_pairs
+from flagsim.model.body import Body, Mount, check_mount, check_outside
 from flagsim.model.flagellum import Flagellum
 from flagsim.model.geometry import reference_rod
 from flagsim.model.motor import Motor, align_z, cell_body
@@ -83,6 +84,8 @@ def _schedule(c: Config, forms: dict[str, Form]) -> PolymorphSchedule | None:
 
 
 def _motor_schedule(c: Config, rate: float, rest: Form, poly: PolymorphSchedule | None):
+    """The motor's steps: of its rate, or of a constant-torque motor's torque (``rate`` is
+    then that torque, g um^2/s^2)."""
     if c.motor.schedule:
         return tuple((st.time, st.rate) for st in c.motor.schedule)
     if poly is not None and c.motor.follow_polymorph:
@@ -102,7 +105,7 @@ def placements_from(c: Config, rest: Flagellum) -> list:
         return ref.X[-1]
 
     try:
-        places = LAYOUTS[sc.layout].place(sc, tip)
+        places = LAYOUTS[sc.layout].place(sc, tip, lambda: c.body)
     except ValueError as e:
         raise ConfigError(str(e)) from None
     out = []
@@ -142,13 +145,16 @@ def flagella_from(c: Config) -> list[Flagellum]:
         form = forms[slot.form] if slot.form is not None else shared.form
         rate = slot.rate if slot.rate is not None else c.motor.rate
         mine = poly if i in cycling else None
+        torque = None if c.motor.torque is None else PN_NM * c.motor.torque
         motor = Motor(
             position=tuple(float(x) for x in pos),
             axis=tuple(float(x) for x in axis),
-            rate=rate,
+            rate=0.0 if rate is None else rate,  # a constant-torque motor starts at rest
             tether_reaction_on_fluid=c.motor.tether_reaction_on_fluid,
             body_radius=c.motor.body_radius,
-            schedule=_motor_schedule(c, rate, form, mine),
+            schedule=_motor_schedule(c, rate if torque is None else torque, form, mine),
+            torque=torque,
+            response_time=c.motor.response_time,
         )
         flagella.append(
             dataclasses.replace(
@@ -189,17 +195,79 @@ def tracer_points(c: Config, scene: Scene) -> np.ndarray:
     return base + local @ Q.T
 
 
+PN = 1e-3  # g um/s^2 per pN
+PN_NM = 1e-6  # g um^2/s^2 per pN nm
+
+
+def body_from(c: Config, flagella: list[Flagellum]) -> Body | None:
+    """The cell body with a mount under each flagellum's motor (body frame: centred on
+    body.center, the lab's axes), or None without one; ConfigError naming the flagellum
+    whose motor is off the body's surface or points into it."""
+    if not c.body.present:
+        return None
+    shape = c.body.shape_model()
+    center = np.asarray(c.body.center, float)
+    mounts = []
+    for i, fl in enumerate(flagella):
+        mount = Mount(
+            tuple((np.asarray(fl.motor.position) - center).tolist()), tuple(fl.motor.axis)
+        )
+        try:
+            check_mount(shape, mount, _motor_key(c, i))
+        except ValueError as e:
+            raise ConfigError(f"{e}: every motor sits on the cell body (body.*)") from None
+        mounts.append(mount)
+    return c.body.model(tuple(mounts))
+
+
+def _motor_key(c: Config, i: int) -> str:
+    """What places motor ``i``: its scene.flagella entry, else the layout."""
+    slot = c.scene.flagella[i] if i < len(c.scene.flagella) else None
+    if slot is not None and slot.position is not None:
+        return f"scene.flagella[{i}]"
+    return f"flagellum {i} (scene.layout = {c.scene.layout})"
+
+
+def _check_outside_body(c: Config, scene: Scene) -> None:
+    """Refuse flagella whose reference shapes start inside the cell body (their motor
+    nodes sit on its surface)."""
+    if scene.body is None:
+        return
+    center = np.asarray(scene.body_center, float)
+    for f in range(scene.n_flagella):
+        points = scene.view(scene.X0, f)[1:] - center
+        try:
+            check_outside(scene.body, points, f"flagellum {f}'s points", 1e-9)
+        except ValueError as e:
+            raise ConfigError(
+                f"{e}: place its motor elsewhere on the body ({_motor_key(c, f)}, or "
+                "body.tilt) or point its axis further out"
+            ) from None
+
+
 def build_scene_from(c: Config) -> Scene:
     """The packed scene the configuration describes."""
+    flagella = flagella_from(c)
+    body = c.body
     scene = build_scene(
-        flagella_from(c),
+        flagella,
         ds=c.discretization.ds,
         eps=c.discretization.blob(),
         fluid=Fluid(viscosity=c.fluid.viscosity, drag=c.fluid.drag),
         contact=Contact(stiffness=c.contact.stiffness, distance=c.contact.distance),
         hook_ds=c.discretization.hook_ds,
+        body=body_from(c, flagella),
+        body_center=tuple(body.center),
+        body_free=body.free,
     )
+    if scene.body is not None:
+        scene = dataclasses.replace(
+            scene,
+            body_force=tuple(PN * np.asarray(body.force, float)),
+            body_torque=tuple(PN_NM * np.asarray(body.torque, float)),
+        )
     _check_apart(scene)
+    _check_outside_body(c, scene)
     try:
         cell_body([fl.motor for fl in scene.flagella if fl.motor and fl.motor.body_radius > 0])
     except ValueError as e:

@@ -23,6 +23,7 @@ from flagsim.config.solver import solver_errors
 from flagsim.dynamics.implicit import ImplicitControl
 from flagsim.dynamics.integrators import INTEGRATORS
 from flagsim.dynamics.operator import OperatorSettings
+from flagsim.model.body import Body, Mount, Sphere, Spherocylinder, Spheroid, check_blob
 from flagsim.model.polymorph import TABLE_I, Form
 from flagsim.simulation.stops import BUNDLE_UM
 
@@ -164,7 +165,14 @@ class MotorStepConfig:
 
 @dataclass
 class MotorConfig:
-    rate: float = 100.0  # Hz; > 0 counterclockwise seen from the filament looking at the motor
+    # Hz; > 0 counterclockwise seen from the filament looking at the motor; null with torque
+    rate: float | None = 100.0
+    # pN nm; set (with rate null): a constant-torque motor, > 0 counterclockwise; its rate
+    # follows the load so that the hook takes this torque (flagsim.model.motor.Motor)
+    torque: float | None = None
+    # s: how fast a constant-torque motor's rate follows its load (at most; its flagellum's
+    # drag shortens it)
+    response_time: float = 5.0e-3
     # True: the motor node's load goes into the fluid (flagellum force- and torque-free);
     # False: the tether absorbs it (the fluid feels the motor's net thrust and torque).
     tether_reaction_on_fluid: bool = True
@@ -187,8 +195,26 @@ class MotorConfig:
                 "motor.body_radius puts the tether's reaction into the fluid at a cell body, "
                 "but motor.tether_reaction_on_fluid=false keeps it out: set one of them"
             )
-        if not math.isfinite(self.rate):
+        if self.torque is not None and self.rate is not None:
+            out.append(
+                f"motor.torque ({self.torque} pN nm) and motor.rate ({self.rate} Hz) are both "
+                "set: a motor runs at a set torque or at a set rate; with motor.torque set "
+                "motor.rate=null (motor=torque does both)"
+            )
+        elif self.torque is None and self.rate is None:
+            out.append("motor.rate is null: give the motor a rate (Hz) or a motor.torque (pN nm)")
+        if self.rate is not None and not math.isfinite(self.rate):
             out.append(f"motor.rate must be finite, got {self.rate!r}")
+        if self.torque is not None:
+            if not math.isfinite(self.torque):
+                out.append(f"motor.torque must be finite, got {self.torque!r}")
+            out += positive("motor.response_time", self.response_time)
+            if self.schedule:
+                out.append(
+                    "motor.schedule steps the rate of a constant-rate motor, but motor.torque "
+                    "is set: leave motor.schedule empty (motor.follow_polymorph reverses the "
+                    "torque with a polymorph schedule)"
+                )
         times = [st.time for st in self.schedule]
         if times != sorted(times):
             out.append(f"motor.schedule times must increase, got {times}")
@@ -230,9 +256,10 @@ class SceneConfig:
     # single: one motor at the origin, axis +z | ring: n motors on a circle (Fig. 8) |
     # parallel: two, `separation` apart (Fig. 10) | angled: two whose axes make 2 half_angle
     # (Fig. 11) | central: three around a central one (Figs. 12-14; the central is last) |
-    # list: one entry of `flagella` per flagellum, each with its position and axis
+    # list: one entry of `flagella` per flagellum, each with its position and axis |
+    # body: on the cell body (body.*), at its rear pole for n = 1, over its side for more
     layout: str = "single"
-    n: int = 4  # ring: number of flagella
+    n: int = 4  # ring, body: number of flagella
     radius: float = 0.8644  # ring: radius, um
     separation: float = 1.2  # parallel, angled: distance between the two motors, um
     half_angle: float = 10.0  # angled: phi, degrees (> 0 the axes splay apart)
@@ -260,6 +287,77 @@ class SceneConfig:
         for i, slot in enumerate(self.flagella):
             out += slot.problems(f"scene.flagella[{i}]", self.layout == "list", forms, flagellum)
         return out
+
+
+BODY_SHAPES = ("none", "sphere", "spherocylinder", "spheroid")
+
+
+@dataclass
+class BodyConfig:
+    """A rigid cell body carrying every motor (flagsim.model.body): its surface of
+    regularized Stokeslets moves rigidly, free of total force and torque with its flagella
+    (free = true), or held fixed.  scene.layout = body puts the motors on it; any other
+    layout must place them on its surface.  Lengths um."""
+
+    shape: str = "none"  # none | sphere | spherocylinder | spheroid
+    radius: float = 1.0  # sphere: radius, um
+    length: float = 2.5  # spherocylinder, spheroid: pole to pole, um
+    width: float = 0.9  # spherocylinder, spheroid: diameter across the axis, um
+    free: bool = True  # true: it swims; false: held fixed (what holds it takes its load)
+    # surface point spacing, um (null: the narrowest radius / 4, drag within 1 %)
+    spacing: float | None = None
+    center: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # at t = 0, um
+    # layout = body, n > 1 (motors on a helix over the side, flagsim.model.body.side_mounts):
+    # degrees the motors' axes lean from the outward normal toward the rear pole
+    tilt: float = 45.0
+    span: float = 0.6  # layout = body, n > 1: the middle fraction of the length they spread over
+    phase: float = 0.0  # layout = body, n > 1: azimuth of motor k, phase + 360 k / n, degrees
+    force: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # external, pN
+    torque: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # external, pN nm
+
+    @property
+    def present(self) -> bool:
+        return self.shape != "none"
+
+    def problems(self) -> list[str]:
+        if self.shape not in BODY_SHAPES:
+            return [f"body.shape: unknown shape {self.shape!r}; known: {', '.join(BODY_SHAPES)}"]
+        out = vector("body.center", self.center) + vector("body.force", self.force)
+        out += vector("body.torque", self.torque)
+        if not self.present:
+            return out
+        if self.shape == "sphere":
+            out += positive("body.radius", self.radius)
+        else:
+            out += positive("body.length", self.length) + positive("body.width", self.width)
+            if not out and self.width > self.length:
+                out.append(
+                    f"body.width ({self.width} um) must not exceed body.length "
+                    f"({self.length} um): the body's axis is its long one"
+                )
+        if self.spacing is not None:
+            out += positive("body.spacing", self.spacing)
+        if not (isinstance(self.tilt, int | float) and 0.0 <= self.tilt < 90.0):
+            out.append(f"body.tilt must lie in [0, 90) degrees, got {self.tilt!r}")
+        if not (isinstance(self.span, int | float) and 0.0 <= self.span < 1.0):
+            out.append(f"body.span must lie in [0, 1), got {self.span!r}")
+        if not out:
+            try:
+                self.model()
+            except ValueError as e:  # the shape's own checks, as body.spacing's
+                out.append(str(e))
+        return out
+
+    def shape_model(self) -> Sphere | Spherocylinder | Spheroid:
+        """The body's shape (flagsim.model.body)."""
+        if self.shape == "sphere":
+            return Sphere(self.radius)
+        kind = Spherocylinder if self.shape == "spherocylinder" else Spheroid
+        return kind(self.length, self.width)
+
+    def model(self, mounts: tuple[Mount, ...] = ()) -> Body:
+        """The body with ``mounts`` (body frame)."""
+        return Body(self.shape_model(), mounts, self.spacing)
 
 
 @dataclass
@@ -468,6 +566,7 @@ class Config:
     scene: SceneConfig = field(default_factory=SceneConfig)
     flagellum: FlagellumConfig = field(default_factory=FlagellumConfig)
     motor: MotorConfig = field(default_factory=MotorConfig)
+    body: BodyConfig = field(default_factory=BodyConfig)
     polymorph: PolymorphConfig = field(default_factory=PolymorphConfig)
     contact: ContactConfig = field(default_factory=ContactConfig)
     tracers: TracerConfig = field(default_factory=TracerConfig)
@@ -482,6 +581,31 @@ class Config:
     # one repeats up to there: only schedules that begin after it may differ
     # (docs/how-to/resume-and-branch.md)
     branch_from: str | None = None
+
+    def _body_problems(self, eps: float) -> list[str]:
+        """What the cell body and the other sections say against each other."""
+        body = self.body
+        if not body.present:
+            if self.scene.layout == "body":
+                return ["scene.layout = body puts the motors on a cell body: set body.shape"]
+            return []
+        out = []
+        if self.motor.body_radius > 0:
+            out.append(
+                f"motor.body_radius ({self.motor.body_radius} um) is the tethered cell body; "
+                f"body.shape = {body.shape} is a body of its own: set motor.body_radius = 0"
+            )
+        if not self.motor.tether_reaction_on_fluid:
+            out.append(
+                "motor.tether_reaction_on_fluid=false keeps the motors' reactions out of the "
+                "fluid, but with a cell body (body.shape) they land on the body: set it true"
+            )
+        if not body.problems():
+            try:
+                check_blob(body.model(), eps)
+            except ValueError as e:
+                out.append(f"body: {e}: a body smaller than the blob is not resolved")
+        return out
 
     def problems(self) -> list[str]:
         """Every value that cannot make a valid run, the user's forms first: the other
@@ -499,6 +623,13 @@ class Config:
             )
         out += self.motor.problems()
         out += self.scene.problems(forms, self.flagellum)
+        if self.motor.torque is not None:
+            out += [
+                f"scene.flagella[{i}].rate is set, but motor.torque makes every motor a "
+                "constant-torque one: leave it null"
+                for i, slot in enumerate(self.scene.flagella)
+                if slot.rate is not None
+            ]
         out += self.polymorph.problems(forms, self.scene.count())
         out += self.contact.problems() + self.tracers.problems() + self.fluid.problems()
         rod = self.flagellum.filament.length + self.flagellum.hook.length
@@ -512,6 +643,7 @@ class Config:
                 "tried; docs/modelling.md, 'A cell body'): use motor.body_radius >= "
                 f"{eps:.3g} or a smaller blob (discretization.eps_over_ds)"
             )
+        out += self.body.problems() + self._body_problems(eps)
         out += self.solver.problems()
         if not (math.isfinite(self.t_end) and self.t_end >= 0):
             out.append(f"t_end must be a non-negative number of seconds, got {self.t_end!r}")

@@ -10,6 +10,23 @@ is stale) and co-rotated in between.  The step is first order whatever A is (a W
 A's clusters decide stability, not accuracy.  The far field and everything slow stay
 explicit, in f.
 
+A cell body is lagged: its surface forces and its (U, W) come from the explicit solve of
+f(y) at the substep's start (:meth:`flagsim.dynamics.rhs.Model.rates`), its pose advances
+by forward Euler with them, and its motor nodes' prescribed increments carry its rigid
+motion over h (:meth:`~flagsim.dynamics.rhs.Model.motor_increments`).  The motor nodes'
+loads go to the body, not to their blobs, so their rows of J are zero and the operator
+holds nothing of the body.  This is stable at the rod's implicit steps because what is
+lagged only takes mobility away from what is implicit: the body's mobility (1/(6 pi mu a)
+in translation, 1/(8 pi mu a^3) in rotation) is far below that of the hook's first free
+node, which takes the stiff load of the segment joining it to the body implicitly, and the
+surface's no-slip flow at a node near the body, its image, lowers the node's own mobility,
+so that lagged it damps (the amplification factor of a stiff mode k stays
+(1 + h k m_image) / (1 + h k m_node) with m_image < m_node).  The lag is first order in h,
+as the scheme is.  A constant-torque motor is lagged the same way: it turns over the
+substep at its rate at the substep's start (:func:`flagsim.model.motor.drive_acceleration`
+says why its rate follows the load through a controller rather than a torque on a free
+rotor, whose stiffness only an implicit row of the motor node would hold).
+
 Step control (:class:`LinearlyImplicit`).  Which substeps are stable is found, not
 predicted: it depends on how the flagella touch.  A substep whose factorization is singular,
 whose solution is not finite, or which moves a point by more than ``max_move`` x eps or turns
@@ -221,9 +238,13 @@ class LinearlyImplicit:
             # the last substep lands on t_end; one that rounding alone makes shorter than
             # h would refactor the matrix for nothing
             h = m.h if t + m.h < t_end + 1e-9 * dt else t_end - t
-            dq, U = self._solve(model, state, t, h, scheduled)
+            dq, U, carried = self._solve(model, state, t, h, scheduled)
             scheduled = False
-            new = None if dq is None else moved(model, state, dq, h, U, t + h, c.turn_segments)
+            new = (
+                None
+                if dq is None
+                else moved(model, state, dq, h, U, t + h, c.turn_segments, carried)
+            )
             jumped, before, after = (False, 0.0, 0.0) if new is None else self._strained(model, new)
             cause = (
                 "failed" if new is None
@@ -250,22 +271,26 @@ class LinearlyImplicit:
         return state
 
     def _solve(self, model: Model, state: State, t: float, h: float, scheduled: bool):
-        """Increments (N, 6) and tracer velocities of one substep, or None if it fails."""
-        V, W, U = model.rates(state, t)
+        """Increments (N, 6) (None if it fails), tracer velocities and what the state
+        carries beside its nodes at its end (:meth:`Model.advanced`) of one substep."""
+        rates = model.rates(state, t)
+        V, W, U = rates[:3]
+        rate = rates[3] if len(rates) > 3 else None
+        carried = model.advanced(state, rate, h)
         op = self.operator
         if scheduled or op.stale(state, h):
             op.cluster_blocks = self.step_state.merge
             op.factor(model, state, h)
             self.step_state.factorizations += 1
         if not op.factored:
-            return None, U
+            return None, U, carried
         rhs = h * np.hstack([V, W])
-        nodes, motor = model.motor_increments(t, t + h)
+        nodes, motor = model.motor_increments(t, t + h, state, rate)
         rhs[nodes] = motor
         before = op.factorizations
         dq = op.solve(model, state, rhs, model.pairs)
         self.step_state.factorizations += op.factorizations - before  # a full contact basis's
-        return (dq if dq is not None and self._acceptable(dq, model) else None), U
+        return (dq if dq is not None and self._acceptable(dq, model) else None), U, carried
 
     def _acceptable(self, dq: np.ndarray, model: Model) -> bool:
         if not np.isfinite(dq).all():
@@ -420,10 +445,18 @@ def _where_strained(sc: Scene, state: State, sigma: np.ndarray) -> str:
 
 
 def moved(
-    model: Model, state: State, dq: np.ndarray, h: float, U, t1: float, turn: bool = False
+    model: Model,
+    state: State,
+    dq: np.ndarray,
+    h: float,
+    U,
+    t1: float,
+    turn: bool = False,
+    carried: dict | None = None,
 ) -> State:
     """``state`` moved by the increments dq (N, 6), its segments turned with the triads if
-    ``turn`` (turn_segments), tracers by h U, motors set for t1."""
+    ``turn`` (turn_segments), tracers by h U, what it carries beside its nodes to
+    ``carried`` (:meth:`Model.advanced`; None: as they are), motors set for t1."""
     D = np.empty_like(state.D)
     rotate_frames(state.D, dq[:, 3:], 1.0, D)
     if turn:
@@ -431,7 +464,8 @@ def moved(
         turn_segments(state.X, dq, model.scene.offsets, X)
     else:
         X = state.X + dq[:, :3]
-    new = State(X, D, state.P + h * U)
+    kept = {"body": state.body, "drive": state.drive} if carried is None else carried
+    new = State(X, D, state.P + h * U, **kept)
     model.constrain(new, t1)
     return new
 
@@ -483,10 +517,13 @@ def held_step(
     operator.factor(model, start, dt)
 
     def step(y: State) -> State:
-        V, W, U = model.rates(y, t)
+        rates = model.rates(y, t)
+        V, W, U = rates[:3]
+        rate = rates[3] if len(rates) > 3 else None
         rhs = dt * np.hstack([V, W])
-        nodes, motor = model.motor_increments(t, t + dt)
+        nodes, motor = model.motor_increments(t, t + dt, y, rate)
         rhs[nodes] = motor
-        return moved(model, y, operator.solve(model, y, rhs, model.pairs), dt, U, t + dt)
+        dq = operator.solve(model, y, rhs, model.pairs)
+        return moved(model, y, dq, dt, U, t + dt, carried=model.advanced(y, rate, dt))
 
     return step

@@ -8,6 +8,17 @@ tracers move with u.  A motor node's load is the tether's reaction: into the flu
 node (the point motor), at a cell body behind the motors (``Motor.body_radius``), or
 nowhere (the anchored motor, ``Motor.tether_reaction_on_fluid`` false).
 
+With a rigid cell body (``Scene.body``) the motor nodes are held at the body's mounts,
+their triads turned by the motors' angles relative to the body, and their loads (the
+motors' reactions) are the body's external load, beside ``Scene.body_force`` and
+``Scene.body_torque``.  The body's surface of regularized Stokeslets then takes the flow of
+the nodes at its points and moves rigidly: free, at the velocity and angular velocity of
+zero total force and torque (:func:`flagsim.dynamics.body.solve_free`), or held fixed.
+Its surface forces enter the flow of the nodes as one more source; :meth:`Model.rates`
+returns the body's (U, W) as a fourth rate, which the steppers integrate with the nodes
+(:meth:`Model.advance_body`).  The swimmer's fluid then receives no net force or torque but
+the external ones.
+
 A scene pays only for what it models: no contact search with one flagellum (or while no
 two flagella's bounding boxes are within reach), no polymorph work without a schedule or
 between kinks, no tracer work without tracers.
@@ -15,29 +26,49 @@ between kinks, no tracer work without tracers.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from flagsim.dynamics.body import (
+    BodyState,
+    advance_body,
+    body_mobility,
+    gather_load,
+    solve_free,
+    surface_forces,
+    surface_points,
+)
 from flagsim.kernels.contact import (
     add_repulsion,
     boxes_within,
     close_pairs,
 )
 from flagsim.kernels.rod import energies, hold_motors, load_jacobian, loads
-from flagsim.kernels.stokes import rs_sums, rs_u_soa, rs_uw_soa, soa
-from flagsim.model.motor import cell_body
+from flagsim.kernels.stokes import rs_sums, rs_u_soa, rs_uw_soa
+from flagsim.model.motor import cell_body, drive_acceleration, line_drag
 from flagsim.model.polymorph import PolymorphSchedule
 from flagsim.model.scene import Scene
 
 
 @dataclass
 class State:
-    """Positions X (N, 3) um, triads D (N, 3, 3), tracer positions P (T, 3) um."""
+    """Positions X (N, 3) um, triads D (N, 3, 3), tracer positions P (T, 3) um; the cell
+    body's pose (None: a scene without one); the constant-torque motors' angles and rates."""
 
     X: np.ndarray
     D: np.ndarray
     P: np.ndarray
+    body: BodyState | None = None
+    # constant-torque motors (Motor.torque), in the order of the scene's motors: angle (rad)
+    # relative to what holds them and rate (Hz), (M, 2); None without one
+    drive: np.ndarray | None = None
+
+
+def _soa(a: np.ndarray, dtype) -> np.ndarray:
+    """(n, 3) -> contiguous (3, n) of ``dtype``, for the Stokes kernels."""
+    return np.ascontiguousarray(a.T, dtype)
 
 
 class _Polymorph:
@@ -159,6 +190,34 @@ class Model:
         self.body_radius, self.body_center = cell_body([mot for _, mot in bodied])
         self.body_g = np.zeros((1, 3))  # the body's load on the fluid (last loads)
         self.body_m = np.zeros((1, 3))
+        # constant-torque motors: their places among the motors, first segments, set torques
+        # over a lower bound of their flagella's drag (flagsim.model.motor.drive_acceleration)
+        self._driven = np.array(
+            [i for i, (_, mot, _) in enumerate(self._motors) if mot.torque is not None], np.int64
+        )
+        firsts = scene.offsets[:-1] - np.arange(scene.n_flagella)
+        self._driven_segment = np.array(
+            [firsts[scene.owner[self._motors[i][0]]] for i in self._driven], np.int64
+        )
+        self._driven_drag = np.array(
+            [
+                line_drag(scene.fluid.viscosity, scene.eps, float(scene.view(scene.s, f)[-1]))
+                for f in scene.owner[[self._motors[i][0] for i in self._driven]]
+            ]
+        )
+        self.mobility = None  # a rigid cell body's factored surface (Scene.body)
+        if scene.body is not None:
+            self.mobility = body_mobility(scene.body, scene.fluid.viscosity, precision)
+            self._silent = self._held  # their loads are the body's
+            # the mounts and the motors' base triads in the body frame, from the pose at t = 0
+            R0 = self.initial_body().rotation
+            self._mount_at = (self._held_at - np.asarray(scene.body_center, float)) @ R0
+            self._base = self._base @ R0
+            n = self.mobility.n_points
+            self.body_forces = np.zeros((n, 3))  # on the fluid at the surface (last solve)
+            self.body_points = np.zeros((n, 3))  # where they act, um
+            self.body_kinematics = np.zeros(6)  # U um/s, W rad/s of the last solve
+            self.reaction = (np.zeros((self._held.size, 3)), np.zeros((self._held.size, 3)))
 
     def polymorph_state(self) -> np.ndarray:
         """Form index per segment (S,): 0 the rest form, i after the i-th transition."""
@@ -193,6 +252,9 @@ class Model:
             self.body_m[0] = (self.m[k] + np.cross(self.body_arms(X), self.g[k])).sum(axis=0)
             self.g[k] = 0.0
             self.m[k] = 0.0
+        if self.mobility is not None:
+            k = self._held
+            self.reaction = (self.g[k].copy(), self.m[k].copy())
         if self._silent.size:
             self.g[self._silent] = 0.0
             self.m[self._silent] = 0.0
@@ -229,7 +291,37 @@ class Model:
         out = [(X, self.g, self.m, self.scene.eps)]
         if self._bodied.size:
             out.append((self.body_center[None], self.body_g, self.body_m, self.body_radius))
+        if self.mobility is not None:
+            no_torque = np.zeros_like(self.body_forces)
+            out.append((self.body_points, self.body_forces, no_torque, self.mobility.eps))
         return out
+
+    def state_loads(self, state: State, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`loads` of ``state`` and, with a cell body, its solve at the state's pose:
+        what :meth:`sources` then gives is the whole flow of the state."""
+        g, m = self.loads(state.X, state.D, t)
+        if self.mobility is not None:
+            self._solve_body(state)
+        return g, m
+
+    def _solve_body(self, state: State) -> None:
+        """The body's surface forces and (U, W) in the flow of the nodes' last loads, under
+        the motors' reactions and the external load (``body_forces``, ``body_kinematics``)."""
+        sc, mob, pose = self.scene, self.mobility, state.body
+        at = surface_points(mob, pose)
+        u_ext = np.empty((3, at.shape[0]), self._dtype)
+        nodes = (_soa(state.X, self._dtype), _soa(self.g, self._dtype), _soa(self.m, self._dtype))
+        rs_u_soa(_soa(at, self._dtype), *nodes, sc.eps, mob.mu, u_ext)
+        force, torque = gather_load(pose.center, state.X[self._held], *self.reaction)
+        force = force + np.asarray(sc.body_force, float)
+        torque = torque + np.asarray(sc.body_torque, float)
+        if sc.body_free:
+            U, W, forces = solve_free(mob, pose, u_ext.T, force, torque)
+        else:
+            U, W = np.zeros(3), np.zeros(3)
+            forces = surface_forces(mob, pose, u_ext.T, U, W)
+        self.body_points, self.body_forces = at, forces
+        self.body_kinematics = np.concatenate([U, W])
 
     def load_parts(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         """The last :meth:`loads` (g, m) split by what applies them: "motor" (the motor
@@ -274,11 +366,12 @@ class Model:
         J[self._silent] = 0.0
         return J
 
-    def rates(self, state: State, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def rates(self, state: State, t: float) -> tuple[np.ndarray, ...]:
         """Node velocity V (N, 3) um/s, triad angular velocity W (N, 3) rad/s, tracer
-        velocity U (T, 3) um/s.  V and W of motor nodes are left as the fluid's:
-        :meth:`constrain`, which every stepper calls after each update, overrides them."""
-        g, m = self.loads(state.X, state.D, t)
+        velocity U (T, 3) um/s, and with a cell body its (U um/s, W rad/s) (6,).  V and W
+        of motor nodes are left as the fluid's: :meth:`constrain`, which every stepper
+        calls after each update, overrides them."""
+        g, m = self.state_loads(state, t)
         sc = self.scene
         dtype = self._dtype
         x = np.ascontiguousarray(state.X.T, dtype)
@@ -288,39 +381,127 @@ class Model:
         V = self._uw[:3].T + g * self._slip
         W = np.ascontiguousarray(self._uw[3:].T, np.float64)
         U = self._u_tracers.T.astype(np.float64) if state.P.shape[0] else state.P
-        for at, gs, ms, blob in self.sources(state.X)[1:]:  # a cell body: float64, N pairs
-            body, mu = (soa(at), soa(gs), soa(ms)), sc.fluid.viscosity
-            uw = np.empty((6, sc.n_nodes))
-            rs_uw_soa(soa(state.X), *body, blob, mu, uw)
+        for k, (at, gs, ms, blob) in enumerate(self.sources(state.X)[1:]):
+            # the tethered body's one blob: float64, N pairs; a free body's surface: in the
+            # sums' precision, as many pairs as the nodes' own sums
+            free = self.mobility is not None and not (k == 0 and self._bodied.size)
+            kind = dtype if free else np.float64
+            body, mu = (_soa(at, kind), _soa(gs, kind), _soa(ms, kind)), sc.fluid.viscosity
+            uw = np.empty((6, sc.n_nodes), kind)
+            rs_uw_soa(_soa(state.X, kind), *body, blob, mu, uw)
             V = V + uw[:3].T
             W += uw[3:].T
             if state.P.shape[0]:
-                u = np.empty((3, state.P.shape[0]))
-                rs_u_soa(soa(state.P), *body, blob, mu, u)
+                u = np.empty((3, state.P.shape[0]), kind)
+                rs_u_soa(_soa(state.P, kind), *body, blob, mu, u)
                 U = U + u.T
+        if self.mobility is not None or self._driven.size:
+            return V, W, U, self._carried_rates(state, t)
         return V, W, U
+
+    def _carried_rates(self, state: State, t: float) -> np.ndarray:
+        """The rates of what the state carries beside its nodes, flat: the body's (U um/s,
+        W rad/s) (6,) with a body, then the constant-torque motors' d(angle)/dt (rad/s)
+        and d(rate)/dt (Hz/s), (M,) each."""
+        parts = [self.body_kinematics] if self.mobility is not None else []
+        if self._driven.size:
+            motors = [self._motors[i][1] for i in self._driven]
+            set_torque = np.array([mot.torque_at(t) for mot in motors])
+            j, sc = self._driven_segment, self.scene
+            hook = sc.a[j, 2] * (self.omega0[j, 2] - self.omega[j, 2])
+            tau = np.array([mot.response_time for mot in motors])
+            parts.append(2.0 * math.pi * state.drive[:, 1])
+            parts.append(drive_acceleration(set_torque, hook, self._driven_drag, tau))
+        return np.concatenate(parts)
+
+    def advanced(self, state: State, carried: np.ndarray | None, dt: float) -> dict:
+        """What ``state`` carries beside its nodes after ``dt`` (s) at the rates ``carried``
+        of :meth:`rates` (None: none), as State's fields ``body`` and ``drive``: the body's
+        pose turned and moved (a body held fixed stays), the motors' angles and rates
+        stepped by forward Euler."""
+        body, drive = state.body, state.drive
+        if carried is None:
+            return {"body": body, "drive": drive}
+        if body is not None and self.scene.body_free:
+            U, W = carried[:3], carried[3:6]
+            body = advance_body(BodyState(body.center, body.quaternion, U, W), dt)
+        if drive is not None:
+            n = self._driven.size
+            rates = carried[carried.size - 2 * n :].reshape(2, n).T
+            drive = drive + dt * rates
+        return {"body": body, "drive": drive}
+
+    def motor_rates(self, state: State, t: float) -> np.ndarray:
+        """Each flagellum's motor rate (F,) Hz at t relative to what holds it (0: none):
+        the schedule's, a constant-torque motor's from the state."""
+        out = np.zeros(self.scene.n_flagella)
+        for k, mot, _ in self._motors:
+            out[self.scene.owner[k]] = mot.rate_at(t) if mot.torque is None else np.nan
+        if self._driven.size:
+            out[self.scene.owner[self._held[self._driven]]] = state.drive[:, 1]
+        return out
 
     def constrain(self, state: State, t: float) -> None:
         """Hold motor nodes at their tether and set their triads to the motor's at time t."""
         angles = np.array([mot.angle(t) for _, mot, _ in self._motors])
-        hold_motors(state.X, state.D, self._held, self._held_at, self._base, angles)
+        if self._driven.size:
+            angles[self._driven] = state.drive[:, 0]
+        held_at, base = self.mount_frames(state.body)
+        hold_motors(state.X, state.D, self._held, held_at, base, angles)
 
-    def motor_increments(self, t0: float, t1: float) -> tuple[np.ndarray, np.ndarray]:
-        """Motor nodes (H,) and their prescribed (dX, dtheta) from t0 to t1 (H, 6) [um, rad]."""
+    def mount_frames(self, body: BodyState | None) -> tuple[np.ndarray, np.ndarray]:
+        """Where the motor nodes are held (H, 3) um and their motors' base triads (H, 3, 3)
+        (rows D^1, D^2, D^3): the tethers', or the body's mounts at its pose ``body``."""
+        if self.mobility is None or body is None:
+            return self._held_at, self._base  # a body's are in its frame: not without a pose
+        R = body.rotation
+        return body.center + self._mount_at @ R.T, self._base @ R.T
+
+    def motor_increments(
+        self,
+        t0: float,
+        t1: float,
+        state: State | None = None,
+        carried: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Motor nodes (H,) and their prescribed (dX, dtheta) from t0 to t1 (H, 6) [um, rad]:
+        the motors' turns (a constant-torque motor's at ``state``'s rate), and on a cell body
+        (``state``'s pose, moving at the (U, W) of ``carried``, :meth:`rates`' fourth) the
+        body's rigid motion over t1 - t0."""
         turn = np.array([mot.angle(t1) - mot.angle(t0) for _, mot, _ in self._motors])
+        if self._driven.size and state is not None:
+            turn[self._driven] = 2.0 * math.pi * state.drive[:, 1] * (t1 - t0)
         dq = np.zeros((self._held.size, 6))
-        dq[:, 3:] = turn[:, None] * self._base[:, 2]
+        body = None if state is None else state.body
+        _, base = self.mount_frames(body)
+        dq[:, 3:] = turn[:, None] * base[:, 2]
+        if body is not None and carried is not None and self.scene.body_free:
+            h, U, W = t1 - t0, carried[:3], carried[3:6]
+            dq[:, :3] = h * (U + np.cross(W, state.X[self._held] - body.center))
+            dq[:, 3:] += h * W
         return self._held, dq
 
     def initial_state(self) -> State:
         """The scene's reference configuration with the motors at t = 0."""
         sc = self.scene
-        state = State(sc.X0.copy(), sc.D0.copy(), sc.tracers0.copy())
+        body = self.initial_body()
+        drive = None
+        if self._driven.size:
+            drive = np.zeros((self._driven.size, 2))
+            drive[:, 1] = [self._motors[i][1].rate for i in self._driven]
+        state = State(sc.X0.copy(), sc.D0.copy(), sc.tracers0.copy(), body, drive)
         self.constrain(state, 0.0)
         return state
 
+    def initial_body(self) -> BodyState | None:
+        """The body's pose at t = 0, at rest (None: no body)."""
+        sc = self.scene
+        if sc.body is None:
+            return None
+        return BodyState(np.array(sc.body_center, float), np.array(sc.body_quaternion, float))
+
     def energy(self, state: State, t: float) -> np.ndarray:
         """Elastic energy per segment (S, 4): bend, twist, shear, stretch [g um^2/s^2]."""
-        self.loads(state.X, state.D, t)
+        self.state_loads(state, t)
         sc = self.scene
         return energies(self.omega, self.sigma, sc.a, sc.b, self.omega0, sc.ds)

@@ -2,6 +2,8 @@
 
 Positions advance with the velocity; triads turn rigidly by W dt (Rodrigues), so they stay
 orthonormal to round-off whatever the scheme.  Motor nodes are re-imposed after every stage.
+What the state carries beside its nodes (a cell body's pose, constant-torque motors) advances
+with the fourth rate of :meth:`Model.rates`, by the same scheme as the nodes.
 """
 
 from __future__ import annotations
@@ -21,11 +23,13 @@ class BlowupError(RuntimeError):
 
 
 def _advance(model: Model, state: State, rates, t_new: float, dt: float) -> State:
-    """``state`` moved by ``rates`` = (V, W, U) over dt, with the motors set for t_new."""
-    V, W, U = rates
+    """``state`` moved by ``rates`` = (V, W, U[, body]) over dt, with the motors set for
+    t_new."""
+    V, W, U = rates[:3]
     D = np.empty_like(state.D)
     rotate_frames(state.D, W, dt, D)
-    new = State(state.X + dt * V, D, state.P + dt * U)
+    carried = model.advanced(state, rates[3] if len(rates) > 3 else None, dt)
+    new = State(state.X + dt * V, D, state.P + dt * U, **carried)
     model.constrain(new, t_new)
     return new
 

@@ -242,14 +242,15 @@ def pair_mobility(dx, dy, dz, eps, mu, out):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, boundscheck=False, error_model="numpy")
-def dense_mobility(X, eps, mu):  # pragma: no cover - compiled
-    """(6N, 6N) mobility of N blobs at X (N, 3): (u, w) of every node = M @ (g, m) of all,
-    node-major, :func:`pair_mobility` per block (symmetric positive definite)."""
+def dense_mobility(X, eps, mu, dofs=6):  # pragma: no cover - compiled
+    """(dofs N, dofs N) mobility of N blobs at X (N, 3), node-major, :func:`pair_mobility` per
+    block (symmetric positive definite): dofs = 6, (u, w) of every node = M @ (g, m) of all;
+    dofs = 3, u = M @ g of force-only blobs (the Stokeslet blocks)."""
     n = X.shape[0]
-    M = np.empty((6 * n, 6 * n))
+    M = np.empty((dofs * n, dofs * n))
     P = np.empty((6, 6))
     for i in range(n):
         for k in range(n):
             pair_mobility(X[i, 0] - X[k, 0], X[i, 1] - X[k, 1], X[i, 2] - X[k, 2], eps, mu, P)
-            M[6 * i : 6 * i + 6, 6 * k : 6 * k + 6] = P
+            M[dofs * i : dofs * i + dofs, dofs * k : dofs * k + dofs] = P[:dofs, :dofs]
     return M

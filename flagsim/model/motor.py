@@ -34,6 +34,12 @@ class Motor:
     own blob but at a cell body of this radius behind the motors, shared by every motor that
     has one (:func:`cell_body`; its flow: :meth:`flagsim.dynamics.rhs.Model.sources`); needs
     ``tether_reaction_on_fluid``.
+
+    ``torque`` (g um^2/s^2; None: a constant-rate motor): a constant-torque motor.  Its rate
+    is then a state that starts at ``rate`` and follows the load so that the torque the
+    hook takes from the motor (the first segment's twist moment) is ``torque``, within
+    ``response_time`` (s) (:func:`drive_acceleration`); ``schedule``'s steps are then
+    torques (g um^2/s^2), and :meth:`torque_at` reads them.
     """
 
     position: tuple[float, float, float] = (0.0, 0.0, 0.0)
@@ -42,14 +48,16 @@ class Motor:
     tether_reaction_on_fluid: bool = True
     body_radius: float = 0.0
     schedule: tuple[tuple[float, float], ...] = ()
+    torque: float | None = None
+    response_time: float = 5.0e-3
 
     def rate_at(self, t: float) -> float:
-        """Rotation rate (Hz) at time t (s)."""
-        r = self.rate
-        for start, rate in self.schedule:
-            if t >= start:
-                r = rate
-        return r
+        """Rotation rate (Hz) at time t (s) of a constant-rate motor."""
+        return _step_value(self.rate, self.schedule, t)
+
+    def torque_at(self, t: float) -> float:
+        """The set torque (g um^2/s^2) at time t (s) of a constant-torque motor."""
+        return _step_value(self.torque, self.schedule, t)
 
     def angle(self, t: float) -> float:
         """Motor angle (rad) turned since t = 0: 2 pi times the integral of the rate."""
@@ -60,6 +68,42 @@ class Motor:
             turns += r * (max(start, 0.0) - t_prev)
             t_prev, r = max(start, 0.0), rate
         return 2.0 * math.pi * (turns + r * (t - t_prev))
+
+
+def _step_value(first: float, schedule: tuple[tuple[float, float], ...], t: float) -> float:
+    """``first``, then each schedule step's value from its time on."""
+    value = first
+    for start, v in schedule:
+        if t >= start:
+            value = v
+    return value
+
+
+def line_drag(mu: float, eps: float, length: float) -> float:
+    """Axial rotational drag (g um^2/s per rad/s) of a straight line of blobs ``eps`` (um)
+    and ``length`` (um) in a fluid of viscosity ``mu``: 2 pi mu eps^2 per length (NUMERICS.md).
+    No flagellum of that length and blob turns more easily (a helix drags its whole
+    radius through the fluid besides), so a gain over it never overshoots."""
+    return 2.0 * math.pi * mu * eps**2 * length
+
+
+def drive_acceleration(
+    torque: np.ndarray, hook_torque: np.ndarray, drag: np.ndarray, response_time: np.ndarray
+) -> np.ndarray:
+    """d(rate)/dt (Hz/s) of constant-torque motors: the rate moves toward the one at which
+    the hook takes the set ``torque`` (g um^2/s^2) from the motor, at (torque - hook_torque)
+    / (2 pi drag response_time), ``drag`` (g um^2/s) a lower bound of the flagellum's axial
+    rotational drag (:func:`line_drag`).
+
+    Why a controller, not the torque itself on the motor node: the node's own rotational
+    mobility, 5 / (16 pi mu eps^3), against the hook's twist stiffness would turn a free
+    rotor explicitly only below ~1e-7 s, a stiffness the implicit stepper holds only for
+    nodes whose motion is not prescribed.  The rate instead changes on ``response_time``;
+    with the hook torque ~ D w (D the flagellum's true drag >= ``drag``) the rate relaxes to
+    torque / D on a time ``response_time`` drag / D <= ``response_time``, and a step h is
+    stable while h D / (drag response_time) < 2: h < 2 ms at the defaults.  In the steady
+    state the hook's mean torque is the set torque exactly."""
+    return (torque - hook_torque) / (2.0 * math.pi * drag * response_time)
 
 
 def cell_body(motors: list[Motor]) -> tuple[float, np.ndarray]:

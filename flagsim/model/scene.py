@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from flagsim.model.body import Body
 from flagsim.model.flagellum import Flagellum
 from flagsim.model.geometry import reference_rod
 from flagsim.model.motor import align_z
@@ -40,6 +41,13 @@ class Scene:
     Segments: seg (S,) first node, ds (S,), a (S, 3), b (S, 3), omega0 (S, 3).
     Flagella: offsets (F+1,), owner (N,) flagellum of each node, motor_node (F,) node index
     or -1, motor_base (F, 3, 3).  Passive tracers: tracers0 (T, 3) um.
+
+    A cell body (None: none): ``body`` (its shape and mounts, body frame), its centre
+    ``body_center`` (3,) um and orientation ``body_quaternion`` (w, x, y, z), body frame to
+    lab frame, at t = 0, ``body_free`` (False: held fixed), and the external ``body_force``
+    (3,) g um/s^2 and ``body_torque`` (3,) g um^2/s^2 about its centre on it.  Every motor
+    sits on it: flagellum f's motor at mount f, its position and ``motor_base`` those of the
+    mount at that pose.
     """
 
     flagella: tuple[Flagellum, ...]
@@ -60,6 +68,12 @@ class Scene:
     fluid: Fluid
     contact: Contact
     tracers0: np.ndarray
+    body: Body | None = None
+    body_center: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    body_quaternion: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
+    body_free: bool = True
+    body_force: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    body_torque: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     @property
     def n_nodes(self) -> int:
@@ -82,11 +96,16 @@ def build_scene(
     contact: Contact | None = None,
     tracers: np.ndarray | None = None,
     hook_ds: float | None = None,
+    body: Body | None = None,
+    body_center: tuple[float, float, float] = (0.0, 0.0, 0.0),
+    body_free: bool = True,
 ) -> Scene:
     """Pack ``flagella`` at point spacing ``ds`` (um) with blob size ``eps`` (um).
 
     ``tracers`` (T, 3): initial positions (um) of passive fluid markers.  ``hook_ds`` (um):
-    the hooks' own spacing (None: ds).
+    the hooks' own spacing (None: ds).  ``body``: a rigid cell body centred at
+    ``body_center`` (um), free or held fixed (``body_free``), every motor on it, flagellum
+    f's at mount f (:class:`Scene`).
     """
     parts = []
     for fl in flagella:
@@ -128,6 +147,9 @@ def build_scene(
         fluid=fluid or Fluid(),
         contact=contact or Contact(),
         tracers0=np.zeros((0, 3)) if tracers is None else np.asarray(tracers, float).reshape(-1, 3),
+        body=body,
+        body_center=tuple(float(x) for x in body_center),
+        body_free=bool(body_free),
     )
 
 

@@ -8,6 +8,7 @@ the frames on disk).  A result ``result.h5`` keeps its checkpoint in ``result.ck
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -25,7 +26,10 @@ class Checkpoint:
     """The state after ``step`` steps: positions X (N, 3) um, triads D (N, 3, 3), tracers P
     (T, 3) um; ``stepper``: what the stepper remembers between steps (its ``memory()``: an
     adaptive stepper's next substep, say); ``frame``: what the frame's diagnostics need to
-    be recomputed (:meth:`~flagsim.simulation.diagnostics.FluxAverage.memory`)."""
+    be recomputed (:meth:`~flagsim.simulation.diagnostics.FluxAverage.memory`); ``body``: a
+    cell body's pose, the fields of :class:`~flagsim.dynamics.body.BodyState` by name
+    (empty without a body); ``drive``: the constant-torque motors' angles and rates (M, 2)
+    (None without one)."""
 
     step: int
     X: np.ndarray
@@ -33,6 +37,8 @@ class Checkpoint:
     P: np.ndarray
     stepper: dict[str, np.ndarray] = field(default_factory=dict)
     frame: dict[str, np.ndarray] = field(default_factory=dict)
+    body: dict[str, np.ndarray] = field(default_factory=dict)
+    drive: np.ndarray | None = None
 
     def save(self, path: str | Path) -> None:
         """Write to ``path`` atomically: a kill while writing leaves the previous one."""
@@ -40,6 +46,8 @@ class Checkpoint:
         tmp = path.with_suffix(".tmp.npz")
         stepper = {f"stepper_{k}": v for k, v in self.stepper.items()}
         kept = {f"frame_{k}": v for k, v in self.frame.items()}
+        kept |= {f"body_{k}": v for k, v in self.body.items()}
+        kept |= {} if self.drive is None else {"drive": self.drive}
         np.savez(tmp, step=self.step, X=self.X, D=self.D, P=self.P, **stepper, **kept)
         tmp.replace(path)
 
@@ -54,7 +62,9 @@ class Checkpoint:
             if "h" in z.files and np.isfinite(z["h"]):
                 stepper["h"] = z["h"]
             frame = {k.removeprefix("frame_"): z[k] for k in z.files if k.startswith("frame_")}
-            return cls(int(z["step"]), z["X"], z["D"], z["P"], stepper, frame)
+            body = {k.removeprefix("body_"): z[k] for k in z.files if k.startswith("body_")}
+            drive = z["drive"] if "drive" in z.files else None
+            return cls(int(z["step"]), z["X"], z["D"], z["P"], stepper, frame, body, drive)
 
 
 def save_checkpoint(path: Path, sim, t_frame: float, frame: dict | None = None) -> None:
@@ -65,7 +75,8 @@ def save_checkpoint(path: Path, sim, t_frame: float, frame: dict | None = None) 
         return  # the state in hand is not the frame's
     memory = sim.stepper.memory() if hasattr(sim.stepper, "memory") else {}
     st = sim.state
-    Checkpoint(sim.step, st.X, st.D, st.P, memory, frame or {}).save(path)
+    body = {} if st.body is None else dataclasses.asdict(st.body)
+    Checkpoint(sim.step, st.X, st.D, st.P, memory, frame or {}, body, st.drive).save(path)
 
 
 class Checkpointer:

@@ -76,6 +76,19 @@ def _motor_torque(f: Frame) -> np.ndarray:
     return np.where(f.spec.has_motor, sc.a[j, 2] * (model.omega0[j, 2] - model.omega[j, 2]), np.nan)
 
 
+BODY = "a cell body (body.shape is not none)"
+
+
+def _has_body(spec: FrameSpec) -> bool:
+    return spec.scene.body is not None
+
+
+def _body_output(name: str, dims: tuple, units: str | None, long_name: str, compute, method):
+    return Output(
+        name, dims, "f8", units, long_name, compute, method, recorded=BODY, when=_has_body
+    )
+
+
 def _contact_force(f: Frame) -> np.ndarray:
     norms = np.sqrt((f.sim.model.g_contact**2).sum(axis=1))
     return np.add.reduceat(norms, f.spec.scene.offsets[:-1])
@@ -129,11 +142,10 @@ OUTPUTS: tuple[Output, ...] = (
         ("flagellum",),
         "f8",
         "Hz",
-        "motor rate (> 0 counterclockwise)",
-        lambda f: np.array(
-            [fl.motor.rate_at(f.sim.t) if fl.motor else 0.0 for fl in f.spec.scene.flagella]
-        ),
-        "each motor's schedule at the frame's time (0: no motor)",
+        "motor rate (> 0 counterclockwise) relative to what holds the motor: its tether, or "
+        "the cell body it sits on",
+        lambda f: f.sim.model.motor_rates(f.sim.state, f.sim.t),
+        "each motor's schedule at the frame's time, a constant-torque motor's state (0: no motor)",
     ),
     Output(
         "motor_torque",
@@ -222,6 +234,40 @@ OUTPUTS: tuple[Output, ...] = (
         recorded="tracers.count > 0 or tracers.points",
         when=lambda spec: spec.n_tracers > 0,
     ),
+    _body_output(
+        "body_center",
+        ("xyz",),
+        "um",
+        "position of the cell body's centre",
+        lambda f: f.sim.state.body.center.copy(),
+        "the state's body pose",
+    ),
+    _body_output(
+        "body_quaternion",
+        ("quaternion",),
+        None,
+        "unit quaternion (w, x, y, z) turning the body frame (its axis +z, rear pole at -z "
+        "when the run started) into the lab frame",
+        lambda f: f.sim.state.body.quaternion.copy(),
+        "the state's body pose",
+    ),
+    _body_output(
+        "body_velocity",
+        ("xyz",),
+        "um s-1",
+        "velocity of the cell body's centre",
+        lambda f: f.sim.model.body_kinematics[:3].copy(),
+        "the body's mobility problem at the frame's state: zero total force and torque "
+        "(a body held fixed: 0)",
+    ),
+    _body_output(
+        "body_angular_velocity",
+        ("xyz",),
+        "rad s-1",
+        "angular velocity of the cell body",
+        lambda f: f.sim.model.body_kinematics[3:].copy(),
+        "as `body_velocity`",
+    ),
     _counted("accepted", "substeps", "i8", "substeps taken since the run started"),
     _counted(
         "rejected",
@@ -308,6 +354,11 @@ class FrameSpec:
             "xyz": (("xyz",), np.array(["x", "y", "z"], dtype=object), {}),
             "flagellum": (("flagellum",), np.arange(sc.n_flagella), {}),
             **(
+                {"quaternion": (("quaternion",), np.array(list("wxyz"), dtype=object), {})}
+                if sc.body is not None
+                else {}
+            ),
+            **(
                 {"radius": (("radius",), self.radii, {"units": "um", "long_name": "disk radius"})}
                 if self.radii.size
                 else {}
@@ -332,6 +383,7 @@ class FrameSpec:
             "director": 3,
             "kind": len(ENERGY_KINDS),
             "tracer": self.n_tracers,
+            **({"quaternion": 4} if sc.body is not None else {}),
             **({"radius": self.radii.size} if self.radii.size else {}),
         }
 
@@ -403,7 +455,7 @@ class FluxAverage:
     def __call__(self, sim) -> None:
         if sim.step <= self._skip_through or sim.step == self._sampled:
             return
-        sim.model.loads(sim.state.X, sim.state.D, sim.t)
+        sim.model.state_loads(sim.state, sim.t)
         self._sum += self._flux(sim.model, sim.state.X)
         self._count += 1
         self._sampled = sim.step

@@ -1,0 +1,323 @@
+"""A rigid cell body in regularized Stokes flow: its state, its mobility problem, its flow.
+
+The body's surface points x_i = c + R p_i (centre c, rotation R of the body's quaternion,
+body-frame points p_i of :func:`flagsim.model.body.surface`) carry regularized Stokeslets
+g_i, the forces the body applies to the fluid (g um/s^2), blob ``Body.blob``.  Given the
+flow u_ext that every other source (the flagella's nodes) makes at the points, and the
+external force F and torque T on the body about its centre (the motors' reactions, gravity,
+an applied couple), the body's velocity U (um/s), angular velocity W (rad/s) and the g_i
+solve
+
+    sum_k M(x_i - x_k) g_k + u_ext(x_i) = U + W x (x_i - c)     on every point (no slip),
+    sum_i g_i = F,   sum_i (x_i - c) x g_i = T                  (the body's balance),
+
+M the Stokeslet block of :func:`flagsim.kernels.stokes.pair_mobility`.  Writing K for the
+map (U, W) -> U + W x r_i, the solution is (U, W) = (K^T M^-1 K)^-1 ((F, T) + K^T y) and
+g = M^-1 K (U, W) - y, y = M^-1 u_ext.  M and K are constant in the body frame, where
+M(R p) = R M(p) R^T: :func:`body_mobility` factors M (Cholesky) and forms M^-1 K, the 6 x 6
+resistance and M^-1 itself once, so a step rotates u_ext, F and T into the body frame and
+costs one product with M^-1 (in the flow sums' precision: one pass over the matrix, where
+two triangular solves took two and ran at half the speed).  The balance sum g_i = F,
+sum r_i x g_i = T holds to round-off whatever the error of y, since K^T g = (K^T M^-1 K)
+(U, W) - K^T y by construction.
+
+A free swimmer: the motors' reactions on their nodes, moved onto the body with their
+moments (:func:`gather_load`), are F and T.  Then the fluid receives sum g_i plus the
+flagella's other nodes' loads, which is the flagella's total elastic load: zero, the
+swimmer is force- and torque-free.  One explicit step of body and flagella:
+
+1. hold the motor nodes at :func:`mount_frames` of the body's pose, their triads turned by
+   the motors' angles relative to the body (:func:`flagsim.kernels.rod.hold_motors`);
+2. the rods' loads; the motor nodes' loads become F, T (:func:`gather_load`) and leave the
+   nodes (as :meth:`flagsim.dynamics.rhs.Model.loads` does for its tethered body);
+3. u_ext = :func:`induced_velocity` at :func:`surface_points` from the nodes' loads;
+4. :func:`solve_free` gives U, W and the surface forces;
+5. the nodes move with their own flow plus :func:`body_flow`, the motor nodes with
+   :func:`mount_motion`, the body by :func:`advance_body`.
+
+Every source keeps its own blob: the flow of the surface uses the body's, that of the nodes
+(at the surface too) the flagella's eps.  The coupling is then symmetric only up to
+O(|eps^2 - blob^2| / d^2) at distance d, as for the tethered body's single blob.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.linalg import cho_factor, cho_solve
+
+from flagsim.hydro import rs_velocities, rs_velocity
+from flagsim.kernels.stokes import dense_mobility
+from flagsim.model.body import Body, surface
+from flagsim.model.motor import align_z
+
+Source = tuple[np.ndarray, np.ndarray, np.ndarray | None, float]
+
+
+@dataclass
+class BodyState:
+    """The body's pose and kinematics (lab frame): ``center`` (3,) um, ``quaternion`` (4,)
+    unit, (w, x, y, z), turning the body frame into the lab frame, ``velocity`` (3,) um/s
+    and ``angular_velocity`` (3,) rad/s (those of the last solve)."""
+
+    center: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    quaternion: np.ndarray = field(default_factory=lambda: np.array([1.0, 0.0, 0.0, 0.0]))
+    velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    angular_velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+    @property
+    def rotation(self) -> np.ndarray:
+        """The (3, 3) matrix of :attr:`quaternion`: lab vector = R @ body vector."""
+        return quaternion_matrix(self.quaternion)
+
+
+# Quaternions (w, x, y, z); q and -q are the same rotation.
+
+
+def quaternion_matrix(q: np.ndarray) -> np.ndarray:
+    """Rotation matrix (3, 3) of the unit quaternion q."""
+    w, x, y, z = np.asarray(q, float) / np.linalg.norm(q)
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def rotation_quaternion(rotation_vector: np.ndarray) -> np.ndarray:
+    """Unit quaternion of a right-handed turn by |v| (rad) about v / |v|."""
+    v = np.asarray(rotation_vector, float)
+    angle = float(np.linalg.norm(v))
+    if angle == 0.0:
+        return np.array([1.0, 0.0, 0.0, 0.0])
+    return np.concatenate([[math.cos(0.5 * angle)], math.sin(0.5 * angle) * v / angle])
+
+
+def quaternion_product(p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """p q: the rotation q followed by p."""
+    pw, pv = p[0], np.asarray(p[1:], float)
+    qw, qv = q[0], np.asarray(q[1:], float)
+    return np.concatenate([[pw * qw - pv @ qv], pw * qv + qw * pv + np.cross(pv, qv)])
+
+
+def advance_quaternion(q: np.ndarray, angular_velocity: np.ndarray, dt: float) -> np.ndarray:
+    """q after turning at the constant lab-frame ``angular_velocity`` (rad/s) for ``dt`` (s):
+    exact for a constant rate, renormalized so that round-off does not build up."""
+    out = quaternion_product(rotation_quaternion(np.asarray(angular_velocity) * dt), q)
+    return out / np.linalg.norm(out)
+
+
+def advance_body(state: BodyState, dt: float) -> BodyState:
+    """The pose after ``dt`` (s) at the state's velocity and angular velocity."""
+    return BodyState(
+        center=state.center + dt * state.velocity,
+        quaternion=advance_quaternion(state.quaternion, state.angular_velocity, dt),
+        velocity=state.velocity.copy(),
+        angular_velocity=state.angular_velocity.copy(),
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class BodyMobility:
+    """The body's surface and its factored self-mobility, in the body frame.
+
+    ``points`` (n, 3) um and ``weights`` (n,) um^2 of :func:`flagsim.model.body.surface`;
+    ``eps`` the blob (um), ``mu`` the viscosity (g/(um s)); ``factor`` M's Cholesky factor;
+    ``mk`` = M^-1 K (3n, 6); ``resistance`` = K^T M^-1 K (6, 6): (force, torque about the
+    centre) of the rigid motion (U, W) in a fluid at rest; ``resistance_factor`` its
+    Cholesky factor; ``inverse`` M^-1 (3n, 3n) in ``precision``'s dtype.
+    """
+
+    body: Body
+    mu: float
+    points: np.ndarray
+    weights: np.ndarray
+    eps: float
+    factor: tuple[np.ndarray, bool]
+    mk: np.ndarray
+    resistance: np.ndarray
+    resistance_factor: tuple[np.ndarray, bool]
+    inverse: np.ndarray
+
+    @property
+    def n_points(self) -> int:
+        return self.points.shape[0]
+
+
+def rigid_map(points: np.ndarray) -> np.ndarray:
+    """K (3n, 6): the velocities U + W x r_i of points r_i (n, 3) from (U, W)."""
+    n = points.shape[0]
+    K = np.zeros((n, 3, 6))
+    K[:, :, :3] = np.eye(3)
+    x, y, z = points.T
+    # W x r = -[r]_x W
+    K[:, 0, 4], K[:, 0, 5] = z, -y
+    K[:, 1, 3], K[:, 1, 5] = -z, x
+    K[:, 2, 3], K[:, 2, 4] = y, -x
+    return K.reshape(3 * n, 6)
+
+
+def body_mobility(body: Body, mu: float, precision: str = "float64") -> BodyMobility:
+    """Discretize ``body`` (:func:`flagsim.model.body.surface`) and factor its mobility in a
+    fluid of viscosity ``mu`` (g/(um s)): once per body, O(n^3); M^-1 kept in ``precision``
+    ("float64" or "float32", as the flow sums)."""
+    if not (math.isfinite(mu) and mu > 0):
+        raise ValueError(f"fluid.viscosity must be positive, got {mu!r}")
+    s = surface(body)
+    M = dense_mobility(np.ascontiguousarray(s.points), body.blob, mu, 3)
+    factor = cho_factor(M, lower=True, overwrite_a=True)
+    K = rigid_map(s.points)
+    mk = cho_solve(factor, K)
+    inverse = cho_solve(factor, np.eye(K.shape[0])).astype(precision)
+    resistance = K.T @ mk
+    resistance = 0.5 * (resistance + resistance.T)
+    return BodyMobility(
+        body=body,
+        mu=float(mu),
+        points=s.points,
+        weights=s.weights,
+        eps=body.blob,
+        factor=factor,
+        mk=mk,
+        resistance=resistance,
+        resistance_factor=cho_factor(resistance, lower=True),
+        inverse=inverse,
+    )
+
+
+def surface_points(mob: BodyMobility, state: BodyState) -> np.ndarray:
+    """The surface points (n, 3) in the lab frame (um)."""
+    return state.center + mob.points @ state.rotation.T
+
+
+def _to_body(R: np.ndarray, u_ext: np.ndarray | None, n: int) -> np.ndarray:
+    if u_ext is None:
+        return np.zeros(3 * n)
+    u = np.asarray(u_ext, float)
+    if u.shape != (n, 3):
+        raise ValueError(f"u_ext must have shape ({n}, 3), one velocity a surface point")
+    return (u @ R).ravel()
+
+
+def _solved(mob: BodyMobility, ub: np.ndarray) -> np.ndarray:
+    """y = M^-1 u_ext (3n,), body frame, float64."""
+    return (mob.inverse @ ub.astype(mob.inverse.dtype)).astype(np.float64)
+
+
+def _forces(mob: BodyMobility, R: np.ndarray, y: np.ndarray, kin: np.ndarray) -> np.ndarray:
+    """Lab-frame surface forces (n, 3) from body-frame y = M^-1 u_ext and (U, W)."""
+    gb = mob.mk @ kin - y
+    return gb.reshape(-1, 3) @ R.T
+
+
+def surface_forces(
+    mob: BodyMobility,
+    state: BodyState,
+    u_ext: np.ndarray | None,
+    velocity: np.ndarray,
+    angular_velocity: np.ndarray,
+) -> np.ndarray:
+    """The surface forces (n, 3) on the fluid (g um/s^2) that move the surface rigidly at the
+    prescribed ``velocity`` (um/s) and ``angular_velocity`` (rad/s) against the flow
+    ``u_ext`` (n, 3) um/s of the other sources at the surface points (None: at rest): a
+    body held fixed (both zero), or one moved as prescribed.  What holds it takes up the
+    difference between their sum and the external load."""
+    R = state.rotation
+    kin = np.concatenate([np.asarray(velocity, float) @ R, np.asarray(angular_velocity) @ R])
+    return _forces(mob, R, _solved(mob, _to_body(R, u_ext, mob.n_points)), kin)
+
+
+def solve_free(
+    mob: BodyMobility,
+    state: BodyState,
+    u_ext: np.ndarray | None,
+    force: np.ndarray,
+    torque: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The free body's velocity U (3,) um/s, angular velocity W (3,) rad/s and surface forces
+    on the fluid (n, 3) g um/s^2, under the external ``force`` (g um/s^2) and ``torque``
+    about its centre (g um^2/s^2) on it, in the flow ``u_ext`` (n, 3) um/s of the other
+    sources at its surface points (None: at rest).  One solve; see the module docstring."""
+    R = state.rotation
+    y = _solved(mob, _to_body(R, u_ext, mob.n_points))
+    load = np.concatenate([np.asarray(force, float) @ R, np.asarray(torque, float) @ R])
+    kin = cho_solve(mob.resistance_factor, load + rigid_map_transposed(mob.points, y))
+    return R @ kin[:3], R @ kin[3:], _forces(mob, R, y, kin)
+
+
+def rigid_map_transposed(points: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """K^T y (6,) of :func:`rigid_map` for y (3n,): the sum of the y_i and of r_i x y_i."""
+    v = y.reshape(-1, 3)
+    return np.concatenate([v.sum(axis=0), np.cross(points, v).sum(axis=0)])
+
+
+def body_source(mob: BodyMobility, state: BodyState, forces: np.ndarray) -> Source:
+    """The body's surface as a regularized source, (positions, forces, torques, blob) as in
+    :meth:`flagsim.dynamics.rhs.Model.sources`."""
+    return surface_points(mob, state), np.asarray(forces, float), None, mob.eps
+
+
+def body_flow(
+    mob: BodyMobility, state: BodyState, forces: np.ndarray, targets: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Velocity u (n, 3) um/s and angular velocity w (n, 3) rad/s at ``targets`` (n, 3) um
+    from the body's surface ``forces`` (what the flagella's nodes feel of the body)."""
+    return induced_flow(targets, [body_source(mob, state, forces)], mob.mu)
+
+
+def induced_flow(
+    targets: np.ndarray, sources: list[Source], mu: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Velocity u (n, 3) um/s and angular velocity w = 1/2 curl u (n, 3) rad/s at ``targets``
+    (n, 3) um from ``sources``: (positions, forces, torques or None, blob) each, every one
+    with its own blob (:meth:`flagsim.dynamics.rhs.Model.sources`, :func:`body_source`)."""
+    u, w = np.zeros((len(targets), 3)), np.zeros((len(targets), 3))
+    for at, g, m, blob in sources:
+        du, dw = rs_velocities(targets, at, g, m, blob, mu)
+        u += du
+        w += dw
+    return u, w
+
+
+def induced_velocity(targets: np.ndarray, sources: list[Source], mu: float) -> np.ndarray:
+    """Velocity only (n, 3) um/s of :func:`induced_flow`: u_ext at the body's surface points."""
+    u = np.zeros((len(targets), 3))
+    for at, g, m, blob in sources:
+        u += rs_velocity(targets, at, g, m, blob, mu)
+    return u
+
+
+def gather_load(
+    center: np.ndarray, at: np.ndarray, forces: np.ndarray, torques: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Total force (3,) and torque (3,) about ``center`` of loads (n, 3) at points ``at``
+    (n, 3): the motors' reactions moved onto the body with their moments."""
+    arms = np.asarray(at, float) - np.asarray(center, float)
+    return forces.sum(axis=0), (torques + np.cross(arms, forces)).sum(axis=0)
+
+
+def mount_frames(body: Body, state: BodyState) -> tuple[np.ndarray, np.ndarray]:
+    """Where the motor nodes are held (M, 3) um and their motors' base triads (M, 3, 3),
+    rows D^1, D^2, D^3 = the mount's axis, in the lab frame: the motor's angle turns its
+    node's triad from this base about D^3 relative to the body
+    (:func:`flagsim.kernels.rod.hold_motors`)."""
+    R = state.rotation
+    if not body.mounts:
+        return np.zeros((0, 3)), np.zeros((0, 3, 3))
+    p = np.array([m.position for m in body.mounts], float)
+    base = np.array([align_z(m.axis).T for m in body.mounts])  # rows: images of x, y, z
+    return state.center + p @ R.T, base @ R.T
+
+
+def mount_motion(body: Body, state: BodyState, rates: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Velocity (M, 3) um/s and triad angular velocity (M, 3) rad/s of the motor nodes when
+    the motors turn at ``rates`` (M,) Hz relative to the body: the body's rigid motion plus
+    2 pi rate about each mount's axis."""
+    at, base = mount_frames(body, state)
+    v = state.velocity + np.cross(state.angular_velocity, at - state.center)
+    w = state.angular_velocity + 2.0 * math.pi * np.asarray(rates, float)[:, None] * base[:, 2]
+    return v, w
