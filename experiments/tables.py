@@ -711,6 +711,8 @@ EXPERIMENTS = {  # experiment= -> what it reproduces (docs/results.md has each f
     "fig12": "Figs. 12, 14: a reversing flagellum leaves the bundle and rejoins it",
     "fig13": "Figs. 13, 14: two reversing flagella leave as a second bundle",
     "hook_buckling": "Fig. 10's corner: a hook buckling past Greenhill's torque (9 jobs)",
+    "swimmer": "beyond the paper: one flagellum on a free 1 µm sphere swims",
+    "ecoli": "beyond the paper: four flagella on a free spherocylinder; one reverses",
 }
 
 
