@@ -115,6 +115,7 @@ def test_step_convergence_refuses_an_output_interval_past_its_span():
         step_convergence("no/run", None, 0.002, [1e-5], 0.005)
 
 
+@pytest.mark.slow
 def test_step_convergence_runs_from_a_stored_state_without_its_job_directory():
     """A state shipped with its overrides (tests/data/NAME.npz) is a run of its own for
     `flagsim-probe step-convergence`: the scene of those overrides (Fig. 10's pair at

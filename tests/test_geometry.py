@@ -155,6 +155,7 @@ def test_a_helix_of_any_radius_has_continuous_triads_its_frenet_frame_past_the_r
     np.testing.assert_allclose(D2, np.cross(D3, D1), atol=1e-12)
 
 
+@pytest.mark.slow
 def test_a_nearly_straight_helix_runs():
     """`+polymorph.forms.s={pitch:1000,radius:0.0001,handedness:-1}
     flagellum.filament.form=s` once stopped at step 0, the triads of one segment 176 deg

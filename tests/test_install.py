@@ -50,7 +50,10 @@ def test_a_wheel_installed_into_a_fresh_environment_runs_an_experiment(tmp_path)
     subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", venv], check=True)
     python = venv / "bin" / "python"
     wheel = next(wheels.glob("flagsim-*.whl"))
-    subprocess.run([python, "-m", "pip", "install", "-q", "--no-deps", wheel], check=True)
+    # --ignore-installed: a flagsim the base environment holds (an editable checkout) is
+    # not this wheel, whatever its version says
+    install = ["install", "-q", "--no-deps", "--ignore-installed", wheel]
+    subprocess.run([python, "-m", "pip", *install], check=True)
     elsewhere.mkdir()
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}  # no checkout on the path
     where = subprocess.run(
