@@ -12,6 +12,8 @@ force- and torque-free, with the run's motor rate, viscosity, body radius, filam
 length and normal form (:mod:`flagsim.analysis.helix_theory`):
 
 - SBT: Lighthill's non-local slender-body theory;
+- SBT + body flow: the same with the flow of body and helix at each other (Faxen's laws
+  and the sphere's Stokeslet and rotlet; the hook's length between them);
 - RFT (Lighthill): resistive-force theory with Lighthill's drag coefficients;
 - RFT (Gray-Hancock): with Gray & Hancock's.
 
@@ -89,9 +91,15 @@ def theory(cfg: dict, motor: float) -> dict[str, dict]:
             *ht.gray_hancock(r, form.pitch, mu), *geo, chi, spin
         ),
     }
+    cells = {name: ht.swimmer(m, a, mu, 2 * math.pi * motor) for name, m in mats.items()}
+    gap = cfg["flagellum"]["hook"]["length"]
+    cells["SBT + body flow"] = ht.coupled_swimmer(
+        r, *geo, mu, a, gap, 2 * math.pi * motor, chi, spin
+    )
+    order = ["SBT (Lighthill)", "SBT + body flow", "RFT (Lighthill)", "RFT (Gray-Hancock)"]
     out = {}
-    for name, m in mats.items():
-        s = ht.swimmer(m, a, mu, 2 * math.pi * motor)
+    for name in order:
+        s = cells[name]
         # the theory's axis points from the motor into the filament, against the body's
         out[name] = {
             "speed": -s.speed,
@@ -122,16 +130,22 @@ def table(ds: xr.Dataset) -> str:
     lines = [
         f"Filament radius r = eps/sqrt(e) = {rad['r']:.4f} um (eps = {rad['eps']} um).",
         "",
-        "| | flagsim | " + " | ".join(names) + " | flagsim / SBT | flagsim / RFT (GH) |",
-        "|---|---|" + "---|" * len(names) + "---|---|",
+        "| | flagsim | "
+        + " | ".join(names)
+        + " | "
+        + " | ".join(f"flagsim / {n}" for n in ("SBT", "SBT + body", "RFT (L)", "RFT (GH)"))
+        + " |",
+        "|---|---|" + "---|" * (2 * len(names)),
     ]
     for label, key in rows:
         vals = [est[n][key] for n in names]
-        ratio = got[key] / vals[0], got[key] / vals[2]
+        ratio = [got[key] / v for v in vals]
         lines.append(
             f"| {label} | {got[key]:.4g} | "
             + " | ".join(f"{v:.4g}" for v in vals)
-            + f" | {ratio[0]:.2f} | {ratio[1]:.2f} |"
+            + " | "
+            + " | ".join(f"{x:.2f}" for x in ratio)
+            + " |"
         )
     return "\n".join(lines)
 

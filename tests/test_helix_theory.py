@@ -112,3 +112,15 @@ def test_huge_body_holds_still_and_takes_the_tethered_torque():
     m, s = _cell(rate, a=1e3)
     assert abs(s.speed) < 1e-2 * abs(free.speed) and abs(s.body_rate) < 1e-6 * rate
     assert s.motor_torque == pytest.approx(m[1, 1] * rate, rel=1e-4)
+
+
+def test_body_flow_fades_with_distance_and_slows_a_near_cell():
+    r, a, rate = 0.05, 1.0, 2 * math.pi * 100.0
+    alone = ht.swimmer(ht.slender_body_matrix(r, *NORMAL, MU), a, MU, rate)
+    far = ht.coupled_swimmer(r, *NORMAL, MU, a, 1e4, rate)
+    near = ht.coupled_swimmer(r, *NORMAL, MU, a, 0.06, rate)
+    for f in ("speed", "body_rate", "filament_rate", "motor_torque"):
+        assert getattr(far, f) == pytest.approx(getattr(alone, f), rel=1e-3)
+    assert near.filament_rate - near.body_rate == pytest.approx(rate)
+    # the helix draws fluid backwards past the body it drives: close-coupled, it swims slower
+    assert alone.speed < near.speed < 0

@@ -41,8 +41,9 @@ the motor turning the filament at Omega relative to the body:
     omega_f - omega_b = Omega
 
 Each part's drag is its own: the flow of one at the other (the body in the helix's wake)
-is neglected, as is the helix's sideways wobble.  The motor torque is the torque the
-filament exerts on the fluid, B U + D omega_f = -8 pi mu a^3 omega_b.
+is neglected, as is the helix's sideways wobble; :func:`coupled_swimmer` keeps that flow.
+The motor torque is the torque the filament exerts on the fluid,
+B U + D omega_f = -8 pi mu a^3 omega_b.
 
 Equivalent filament radius of a line of regularized Stokeslets with the blob of Eq. (15):
 integrating the regularized Stokeslet along a straight line of length 2 l gives, at its
@@ -190,10 +191,38 @@ def slender_body_matrix(
     than about 4 delta let its unstable modes through and the thrust jumps from one n to
     the next, while from 4 to 8 delta it moves by 2 %.
     """
-    delta = r * math.sqrt(math.e) / 2.0
-    if n is None:
-        n = max(8, min(400, int(length / (5.0 * delta))))
+    delta, n = _pieces(r, length, n)
     x, t = helix_points(radius, pitch, length, n, chirality)
+    h = length / n
+    big = _slender_body_operator(x, t, length, delta, mu)
+    z = np.array([0.0, 0.0, 1.0])
+    cols = []
+    for u_ax, w_ax in ((1.0, 0.0), (0.0, 1.0)):
+        u = u_ax * z[None, :] + w_ax * np.cross(z[None, :], x)
+        f = np.linalg.solve(big, u.ravel()).reshape(n, 3)
+        cols.append((h * f[:, 2].sum(), h * np.cross(x, f)[:, 2].sum()))
+    a, b1 = cols[0]
+    b2, dd = cols[1]
+    th = pitch_angle(radius, pitch)
+    dd += length * zeta_r * math.cos(th) ** 2
+    b = 0.5 * (b1 + b2)
+    if abs(b1 - b2) > 0.01 * abs(b) + 1e-12 * abs(a):
+        raise ArithmeticError(f"quadrature too coarse: coupling {b1:.4g} against {b2:.4g}")
+    return np.array([[a, b], [b, dd]])
+
+
+def _pieces(r: float, length: float, n: int | None) -> tuple[float, int]:
+    """delta = r sqrt(e) / 2 and the number of pieces (:func:`slender_body_matrix`)."""
+    delta = r * math.sqrt(math.e) / 2.0
+    return delta, n if n is not None else max(8, min(400, int(length / (5.0 * delta))))
+
+
+def _slender_body_operator(
+    x: np.ndarray, t: np.ndarray, length: float, delta: float, mu: float
+) -> np.ndarray:
+    """(3n, 3n) velocity of the pieces at midpoints ``x`` (tangents ``t``) per force per
+    length, Lighthill's operator of :func:`slender_body_matrix`."""
+    n = len(x)
     h = length / n
     s = (np.arange(n) + 0.5) * h
     d = x[:, None, :] - x[None, :, :]
@@ -210,21 +239,90 @@ def slender_body_matrix(
     subtracted = (h / sep).sum(axis=1)
     ends = np.log(np.maximum(s, delta) * np.maximum(length - s, delta) / delta**2)
     local = 2.0 * (eye - tt) + (ends - subtracted)[:, None, None] * (eye + tt)
-    m = stokeslet.copy()
     idx = np.arange(n)
-    m[idx, idx] += local
-    big = m.transpose(0, 2, 1, 3).reshape(3 * n, 3 * n) / (8.0 * math.pi * mu)
+    stokeslet[idx, idx] += local
+    return stokeslet.transpose(0, 2, 1, 3).reshape(3 * n, 3 * n) / (8.0 * math.pi * mu)
+
+
+def _rotne_prager(v: np.ndarray, a: float) -> np.ndarray:
+    """(m, 3, 3) (1 + a^2/6 laplacian) of the Stokeslet I/|v| + v v/|v|^3 (no 1/(8 pi mu)):
+    the flow of a sphere of radius a under a force, and by Faxen's law its reply to a
+    Stokeslet's flow."""
+    rr = np.linalg.norm(v, axis=-1)[:, None, None]
+    vv = v[:, :, None] * v[:, None, :]
+    eye = np.eye(3)
+    return eye / rr + vv / rr**3 + a * a / 3.0 * (eye / rr**3 - 3.0 * vv / rr**5)
+
+
+def coupled_swimmer(
+    r: float,
+    radius: float,
+    pitch: float,
+    length: float,
+    mu: float,
+    body_radius: float,
+    gap: float,
+    motor_rate: float,
+    chirality: int = -1,
+    zeta_r: float = 0.0,
+    n: int | None = None,
+) -> Swimmer:
+    """The sphere + helix cell of :func:`swimmer` with the helix in Lighthill's slender-body
+    theory and the flow of each part at the other: the sphere's (a force F_s and torque T_s
+    on the fluid, their Stokeslet with Faxen's a^2/6 laplacian and their rotlet) at the
+    helix, and the helix's at the sphere by Faxen's laws,
+    F_s = 6 pi mu a (U z - (1 + a^2/6 laplacian) u_helix(c)),
+    T_s = 8 pi mu a^3 (omega_b z - w_helix(c)).
+    The sphere's centre c is on the axis, ``gap`` (um, the hook) plus ``body_radius``
+    before the helix's start; the helix moves along and about its axis only (its sideways
+    wobble is left out).  As ``gap`` grows it tends to :func:`swimmer` with
+    :func:`slender_body_matrix`.  A far-field coupling: a few tenths of a micrometre from
+    the sphere's surface it is an estimate, not the exact two-body flow."""
+    delta, n = _pieces(r, length, n)
+    x, t = helix_points(radius, pitch, length, n, chirality)
+    h = length / n
+    a = body_radius
+    k8 = 8.0 * math.pi * mu
+    c = np.array([0.0, 0.0, -(a + gap)])
     z = np.array([0.0, 0.0, 1.0])
-    cols = []
-    for u_ax, w_ax in ((1.0, 0.0), (0.0, 1.0)):
-        u = u_ax * z[None, :] + w_ax * np.cross(z[None, :], x)
-        f = np.linalg.solve(big, u.ravel()).reshape(n, 3)
-        cols.append((h * f[:, 2].sum(), h * np.cross(x, f)[:, 2].sum()))
-    a, b1 = cols[0]
-    b2, dd = cols[1]
-    th = pitch_angle(radius, pitch)
-    dd += length * zeta_r * math.cos(th) ** 2
-    b = 0.5 * (b1 + b2)
-    if abs(b1 - b2) > 0.01 * abs(b) + 1e-12 * abs(a):
-        raise ArithmeticError(f"quadrature too coarse: coupling {b1:.4g} against {b2:.4g}")
-    return np.array([[a, b], [b, dd]])
+    eye = np.eye(3)
+    m3 = 3 * n
+    i_f, i_t, i_u, i_wf, i_wb = m3, m3 + 3, m3 + 6, m3 + 7, m3 + 8
+    mat = np.zeros((m3 + 9, m3 + 9))
+    rhs = np.zeros(m3 + 9)
+    # the helix moves with the fluid: its own flow, the sphere's, less the rigid motion
+    mat[:m3, :m3] = _slender_body_operator(x, t, length, delta, mu)
+    mat[:m3, i_f : i_f + 3] = (_rotne_prager(x - c, a) / k8).reshape(m3, 3)
+    v = x - c
+    v3 = np.linalg.norm(v, axis=-1)[:, None] ** 3
+    for k in range(3):
+        mat[:m3, i_t + k] = (np.cross(eye[k], v) / v3 / k8).ravel()
+    mat[:m3, i_u] = -np.tile(z, n)
+    mat[:m3, i_wf] = -np.cross(z, x).ravel()
+    # Faxen's laws for the sphere in the helix's flow
+    w = c - x
+    w3 = np.linalg.norm(w, axis=-1)[:, None] ** 3
+    mat[i_f : i_f + 3, i_f : i_f + 3] = eye
+    faxen = _rotne_prager(w, a) * h / k8  # (n, 3, 3)
+    mat[i_f : i_f + 3, :m3] = 6.0 * math.pi * mu * a * faxen.transpose(1, 0, 2).reshape(3, m3)
+    mat[i_f : i_f + 3, i_u] = -6.0 * math.pi * mu * a * z
+    mat[i_t : i_t + 3, i_t : i_t + 3] = eye
+    for k in range(3):
+        # the helix's vorticity / 2 at c per force component k of each piece
+        mat[i_t : i_t + 3, np.arange(n) * 3 + k] = (
+            8.0 * math.pi * mu * a**3 * (np.cross(eye[k], w) * h / (k8 * w3)).T
+        )
+    mat[i_t : i_t + 3, i_wb] = -8.0 * math.pi * mu * a**3 * z
+    # no axial force, no axial torque (the filament's spin included), the motor's rate
+    spin = length * zeta_r * math.cos(pitch_angle(radius, pitch)) ** 2
+    mat[i_u, np.arange(n) * 3 + 2] = h
+    mat[i_u, i_f + 2] = 1.0
+    mat[i_wf, np.arange(n) * 3 + 1] = h * x[:, 0]
+    mat[i_wf, np.arange(n) * 3] = -h * x[:, 1]
+    mat[i_wf, i_t + 2] = 1.0
+    mat[i_wf, i_wf] = spin
+    mat[i_wb, i_wf], mat[i_wb, i_wb], rhs[i_wb] = 1.0, -1.0, motor_rate
+    sol = np.linalg.solve(mat, rhs)
+    f = sol[:m3].reshape(n, 3)
+    torque = h * float((x[:, 0] * f[:, 1] - x[:, 1] * f[:, 0]).sum()) + spin * sol[i_wf]
+    return Swimmer(float(sol[i_u]), float(sol[i_wb]), float(sol[i_wf]), float(torque))
