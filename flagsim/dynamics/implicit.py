@@ -273,10 +273,7 @@ class LinearlyImplicit:
     def _solve(self, model: Model, state: State, t: float, h: float, scheduled: bool):
         """Increments (N, 6) (None if it fails), tracer velocities and what the state
         carries beside its nodes at its end (:meth:`Model.advanced`) of one substep."""
-        rates = model.rates(state, t)
-        V, W, U = rates[:3]
-        rate = rates[3] if len(rates) > 3 else None
-        carried = model.advanced(state, rate, h)
+        rhs, U, carried = explicit_part(model, state, t, h)
         op = self.operator
         if scheduled or op.stale(state, h):
             op.cluster_blocks = self.step_state.merge
@@ -284,9 +281,6 @@ class LinearlyImplicit:
             self.step_state.factorizations += 1
         if not op.factored:
             return None, U, carried
-        rhs = h * np.hstack([V, W])
-        nodes, motor = model.motor_increments(t, t + h, state, rate)
-        rhs[nodes] = motor
         before = op.factorizations
         dq = op.solve(model, state, rhs, model.pairs)
         self.step_state.factorizations += op.factorizations - before  # a full contact basis's
@@ -444,6 +438,20 @@ def _where_strained(sc: Scene, state: State, sigma: np.ndarray) -> str:
     return f"{where}: the rods are folding or blowing up there; check the scene, or lower solver.dt"
 
 
+def explicit_part(model: Model, state: State, t: float, h: float) -> tuple[np.ndarray, ...]:
+    """What a substep of ``h`` (s) from ``state`` at ``t`` takes from f(y): the right-hand
+    side h f (N, 6) with the motor nodes' prescribed increments in their rows, the tracers'
+    velocities (T, 3) um/s, and what the state carries beside its nodes at the substep's
+    end (:meth:`Model.advanced`: the body's pose, the torque motors' drive)."""
+    rates = model.rates(state, t)
+    V, W, U = rates[:3]
+    rate = rates[3] if len(rates) > 3 else None
+    rhs = h * np.hstack([V, W])
+    nodes, motor = model.motor_increments(t, t + h, state, rate)
+    rhs[nodes] = motor
+    return rhs, U, model.advanced(state, rate, h)
+
+
 def moved(
     model: Model,
     state: State,
@@ -517,13 +525,8 @@ def held_step(
     operator.factor(model, start, dt)
 
     def step(y: State) -> State:
-        rates = model.rates(y, t)
-        V, W, U = rates[:3]
-        rate = rates[3] if len(rates) > 3 else None
-        rhs = dt * np.hstack([V, W])
-        nodes, motor = model.motor_increments(t, t + dt, y, rate)
-        rhs[nodes] = motor
+        rhs, U, carried = explicit_part(model, y, t, dt)
         dq = operator.solve(model, y, rhs, model.pairs)
-        return moved(model, y, dq, dt, U, t + dt, carried=model.advanced(y, rate, dt))
+        return moved(model, y, dq, dt, U, t + dt, carried=carried)
 
     return step
