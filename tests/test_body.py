@@ -86,7 +86,7 @@ def test_sphere_sediments_at_stokes_velocity(sphere):
     U, W, g = solve_free(sphere, tilted(), None, F, np.zeros(3))
     exact = F / (6 * math.pi * MU * 1.0)
     assert np.linalg.norm(U - exact) < 0.02 * np.linalg.norm(exact)
-    assert np.linalg.norm(W) * 1.0 < 1e-3 * np.linalg.norm(exact)  # times a: um/s
+    assert np.linalg.norm(W) * 1.0 < 5e-3 * np.linalg.norm(exact)  # times a: um/s
     assert np.allclose(g.sum(axis=0), F, rtol=1e-10, atol=0)
 
 
@@ -95,7 +95,9 @@ def test_sphere_turns_at_stokes_rate(sphere):
     U, W, _ = solve_free(sphere, tilted(), None, np.zeros(3), T)
     exact = T / (8 * math.pi * MU * 1.0**3)
     assert np.linalg.norm(W - exact) < 0.02 * np.linalg.norm(exact)
-    assert np.linalg.norm(U) < 1e-3 * np.linalg.norm(exact) * 1.0  # rad/s times a
+    # the lattice's translation-rotation coupling, zero on the exact sphere: below the drag
+    # error (about 1 % at the default spacing)
+    assert np.linalg.norm(U) < 5e-3 * np.linalg.norm(exact) * 1.0  # rad/s times a
 
 
 def test_sphere_drag_error_shrinks_with_the_spacing():
@@ -347,7 +349,7 @@ BAD = [
     ("a width over the length", lambda: Spherocylinder(1.0, 2.0), r"body\.width .* must not"),
     ("an oblate spheroid", lambda: Spheroid(1.0, 2.0), r"body\.width .* must not"),
     ("a coarse surface", lambda: Body(Sphere(1.0), spacing=0.6), r"body\.spacing"),
-    ("a blob over the spacing", lambda: Body(Sphere(1.0), eps=0.3), r"body\.eps"),
+    ("a blob over the spacing", lambda: Body(Sphere(1.0), eps=0.4), r"body\.eps"),
     (
         "a motor off the surface",
         lambda: Body(Sphere(1.0), mounts=(Mount((0, 0, -1.1), (0, 0, -1)),)),

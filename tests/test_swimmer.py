@@ -4,14 +4,13 @@ pushing flagellum swims and rolls the body)."""
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
 import pytest
 
 import flagsim
-from flagsim.config.build import PN, PN_NM, build_scene_from, to_config
+from flagsim.config.build import PN, PN_NM, ConfigError, build_scene_from, to_config
 from flagsim.dynamics.body import (
     BodyState,
     body_mobility,
@@ -22,7 +21,7 @@ from flagsim.dynamics.body import (
 from flagsim.dynamics.implicit import implicit_stepper
 from flagsim.dynamics.rhs import Model
 from flagsim.dynamics.steppers import euler, heun
-from flagsim.model.scene import Scene
+from flagsim.model.scene import Scene, moved
 
 MU = 1.0e-6  # g/(um s), water
 
@@ -81,13 +80,15 @@ def test_a_sphere_under_a_force_sediments_and_under_a_torque_turns_at_stokes_rat
     pose = BodyState(np.array([0.4, -2.0, 1.0]), rotation_quaternion([0.3, 0.2, -0.5]))
     U, W, forces = solve_free(mob, pose, None, PN * np.array(cfg.body.force), np.zeros(3))
     stokes = PN / (6 * math.pi * MU * a)
-    assert abs(U[2] / stokes - 1) < 0.02 and np.abs(U[:2]).max() < 1e-3 * stokes
-    assert np.linalg.norm(W) < 1e-3 * stokes / a
+    # the lattice's translation-rotation coupling, zero on the exact sphere: below the drag
+    # error (about 1 % at the default spacing)
+    assert abs(U[2] / stokes - 1) < 0.02 and np.abs(U[:2]).max() < 5e-3 * stokes
+    assert np.linalg.norm(W) < 5e-3 * stokes / a
     np.testing.assert_allclose(forces.sum(axis=0), [0, 0, PN], rtol=1e-10, atol=1e-18)
     U, W, _ = solve_free(mob, pose, None, np.zeros(3), PN_NM * np.array(cfg.body.torque))
     rate = PN_NM / (8 * math.pi * MU * a**3)
-    assert abs(W[0] / rate - 1) < 0.02 and np.abs(W[1:]).max() < 1e-3 * rate
-    assert np.linalg.norm(U) < 1e-3 * rate * a
+    assert abs(W[0] / rate - 1) < 0.02 and np.abs(W[1:]).max() < 5e-3 * rate
+    assert np.linalg.norm(U) < 5e-3 * rate * a
 
 
 def test_a_swimmer_gives_the_fluid_no_net_force_or_torque_at_every_step():
@@ -124,44 +125,14 @@ def test_an_external_force_is_what_the_fluid_receives():
     np.testing.assert_allclose(force, [0.0, 2.0 * PN, 0.0], atol=1e-12 * scale)
 
 
-def _moved(scene: Scene, shift: np.ndarray, rotation_vector: np.ndarray) -> Scene:
-    """``scene`` turned by the rotation vector about the body's centre, then shifted (um):
-    every node, triad, motor and the body's pose."""
-    R = quaternion_matrix(rotation_quaternion(rotation_vector))
-    c = np.asarray(scene.body_center)
-
-    def move(x):
-        return shift + c + (np.asarray(x) - c) @ R.T
-
-    flagella = tuple(
-        dataclasses.replace(
-            fl,
-            motor=dataclasses.replace(
-                fl.motor,
-                position=tuple(move(fl.motor.position)),
-                axis=tuple(R @ np.asarray(fl.motor.axis)),
-            ),
-        )
-        for fl in scene.flagella
-    )
-    return dataclasses.replace(
-        scene,
-        flagella=flagella,
-        X0=move(scene.X0),
-        D0=scene.D0 @ R.T,
-        motor_base=scene.motor_base @ R.T,
-        body_center=tuple(shift + c),
-        body_quaternion=tuple(rotation_quaternion(rotation_vector)),
-    )
-
-
 def test_translating_and_rotating_the_whole_scene_moves_the_answer_with_it():
     """The same swimmer turned and moved (its body's surface with it) swims the same path
     turned and moved: positions, triads, the body's pose and velocity."""
     scene = _scene(COARSE)
     shift, turn = np.array([3.0, -1.0, 2.0]), np.array([0.4, -1.1, 0.7])
-    R = quaternion_matrix(rotation_quaternion(turn))
-    a, b = Model(scene), Model(_moved(scene, shift, turn))
+    q = rotation_quaternion(turn)
+    R = quaternion_matrix(q)
+    a, b = Model(scene), Model(moved(scene, R, q, shift))
     sa, sb = _run(a, euler, 1e-6, 2e-4), _run(b, euler, 1e-6, 2e-4)
     np.testing.assert_allclose(sb.X, shift + sa.X @ R.T, atol=1e-9)
     np.testing.assert_allclose(sb.D, sa.D @ R.T, atol=1e-9)
@@ -171,6 +142,28 @@ def test_translating_and_rotating_the_whole_scene_moves_the_answer_with_it():
     assert np.linalg.norm(ka[:3]) > 0.1  # um/s: it is moving
     np.testing.assert_allclose(kb[:3], R @ ka[:3], atol=1e-6 * np.abs(ka[:3]).max())
     np.testing.assert_allclose(kb[3:], R @ ka[3:], atol=1e-6 * np.abs(ka[3:]).max())
+
+
+def test_body_axis_starts_the_cell_turned_onto_it():
+    """body.axis = a starts the default cell (body.axis = +z) turned by the smallest
+    rotation taking +z onto a about the body's centre: nodes, triads, motors, mounts' frames
+    and the body's pose, so that the run is the default one turned (the test above)."""
+    base = {**SWIMMER, "body": {**SWIMMER["body"], "center": [1.0, -2.0, 0.5]}}
+    axis = np.array([1.0, 1.0, 0.3])
+    a, b = _scene(base), _scene(base, body={**base["body"], "axis": axis.tolist()})
+    c = np.array([1.0, -2.0, 0.5])
+    front = quaternion_matrix(np.array(b.body_quaternion)) @ [0.0, 0.0, 1.0]
+    np.testing.assert_allclose(front, axis / np.linalg.norm(axis), atol=1e-12)
+    R = quaternion_matrix(np.array(b.body_quaternion))
+    np.testing.assert_allclose(b.X0, c + (a.X0 - c) @ R.T, atol=1e-12)
+    np.testing.assert_allclose(b.D0, a.D0 @ R.T, atol=1e-12)
+    np.testing.assert_allclose(b.motor_base, a.motor_base @ R.T, atol=1e-12)
+    ma, mb = a.flagella[0].motor, b.flagella[0].motor
+    np.testing.assert_allclose(mb.position, c + R @ (np.array(ma.position) - c), atol=1e-12)
+    np.testing.assert_allclose(mb.axis, R @ np.array(ma.axis), atol=1e-12)
+    assert b.body.mounts == a.body.mounts  # body frame
+    with pytest.raises(ConfigError, match=r"body\.axis"):
+        _scene(base, body={**base["body"], "axis": [0, 0, 0]})
 
 
 def test_a_ccw_motor_with_a_normal_filament_pushes_the_body_forward_and_rolls_it_opposite():

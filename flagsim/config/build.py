@@ -21,9 +21,9 @@ from flagsim.kernels.contact import close_pairs
 from flagsim.model.body import Body, Mount, check_mount, check_outside
 from flagsim.model.flagellum import Flagellum
 from flagsim.model.geometry import reference_rod
-from flagsim.model.motor import Motor, align_z, cell_body
+from flagsim.model.motor import Motor, align_z, align_z_quaternion, cell_body
 from flagsim.model.polymorph import Form, PolymorphSchedule
-from flagsim.model.scene import Contact, Fluid, Scene, build_scene
+from flagsim.model.scene import Contact, Fluid, Scene, build_scene, moved
 
 
 class ConfigError(ValueError):
@@ -201,8 +201,9 @@ PN_NM = 1e-6  # g um^2/s^2 per pN nm
 
 def body_from(c: Config, flagella: list[Flagellum]) -> Body | None:
     """The cell body with a mount under each flagellum's motor (body frame: centred on
-    body.center, the lab's axes), or None without one; ConfigError naming the flagellum
-    whose motor is off the body's surface or points into it."""
+    body.center, the lab's axes before the turn onto body.axis), or None without one;
+    ConfigError naming the flagellum whose motor is off the body's surface or points into
+    it."""
     if not c.body.present:
         return None
     shape = c.body.shape_model()
@@ -274,6 +275,8 @@ def build_scene_from(c: Config) -> Scene:
         raise ConfigError(
             f"motor.body_radius: {e}; place the motors so they face one way"
         ) from None
+    if scene.body is not None:
+        scene = moved(scene, align_z(body.axis), align_z_quaternion(body.axis))
     return dataclasses.replace(scene, tracers0=tracer_points(c, scene))
 
 

@@ -14,6 +14,7 @@ import typing
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING
 
@@ -24,6 +25,7 @@ from flagsim.dynamics.implicit import ImplicitControl
 from flagsim.dynamics.integrators import INTEGRATORS
 from flagsim.dynamics.operator import OperatorSettings
 from flagsim.model.body import Body, Mount, Sphere, Spherocylinder, Spheroid, check_blob
+from flagsim.model.motor import align_z
 from flagsim.model.polymorph import TABLE_I, Form
 from flagsim.simulation.stops import BUNDLE_UM
 
@@ -304,9 +306,12 @@ class BodyConfig:
     length: float = 2.5  # spherocylinder, spheroid: pole to pole, um
     width: float = 0.9  # spherocylinder, spheroid: diameter across the axis, um
     free: bool = True  # true: it swims; false: held fixed (what holds it takes its load)
-    # surface point spacing, um (null: the narrowest radius / 4, drag within 1 %)
+    # surface point spacing, um (null: the narrowest radius / 3, drags within 1.1 %)
     spacing: float | None = None
     center: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # at t = 0, um
+    # at t = 0, the direction from the rear pole to the front (the body frame's +z): the
+    # cell, its motors and flagella, turned from +z onto it by the smallest rotation
+    axis: list[float] = field(default_factory=lambda: [0.0, 0.0, 1.0])
     # layout = body, n > 1 (motors on a helix over the side, flagsim.model.body.side_mounts):
     # degrees the motors' axes lean from the outward normal toward the rear pole
     tilt: float = 45.0
@@ -323,6 +328,7 @@ class BodyConfig:
         if self.shape not in BODY_SHAPES:
             return [f"body.shape: unknown shape {self.shape!r}; known: {', '.join(BODY_SHAPES)}"]
         out = vector("body.center", self.center) + vector("body.force", self.force)
+        out += nonzero_vector("body.axis", self.axis)
         out += vector("body.torque", self.torque)
         if not self.present:
             return out
@@ -354,6 +360,10 @@ class BodyConfig:
             return Sphere(self.radius)
         kind = Spherocylinder if self.shape == "spherocylinder" else Spheroid
         return kind(self.length, self.width)
+
+    def rotation(self) -> np.ndarray:
+        """The (3, 3) turn from the body frame to the lab at t = 0: +z onto body.axis."""
+        return align_z(self.axis)
 
     def model(self, mounts: tuple[Mount, ...] = ()) -> Body:
         """The body with ``mounts`` (body frame)."""

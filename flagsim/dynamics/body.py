@@ -15,9 +15,9 @@ M the Stokeslet block of :func:`flagsim.kernels.stokes.pair_mobility`.  Writing 
 map (U, W) -> U + W x r_i, the solution is (U, W) = (K^T M^-1 K)^-1 ((F, T) + K^T y) and
 g = M^-1 K (U, W) - y, y = M^-1 u_ext.  M and K are constant in the body frame, where
 M(R p) = R M(p) R^T: :func:`body_mobility` factors M (Cholesky) and forms M^-1 K, the 6 x 6
-resistance and M^-1 itself once, so a step rotates u_ext, F and T into the body frame and
-costs one product with M^-1 (in the flow sums' precision: one pass over the matrix, where
-two triangular solves took two and ran at half the speed).  The balance sum g_i = F,
+resistance, its inverse and M^-1 itself once, so a step rotates u_ext, F and T into the
+body frame and costs one product with M^-1 (in the flow sums' precision: one pass over the
+matrix, where two triangular solves took two and ran at half the speed).  The balance sum g_i = F,
 sum r_i x g_i = T holds to round-off whatever the error of y, since K^T g = (K^T M^-1 K)
 (U, W) - K^T y by construction.
 
@@ -127,9 +127,10 @@ class BodyMobility:
 
     ``points`` (n, 3) um and ``weights`` (n,) um^2 of :func:`flagsim.model.body.surface`;
     ``eps`` the blob (um), ``mu`` the viscosity (g/(um s)); ``factor`` M's Cholesky factor;
-    ``mk`` = M^-1 K (3n, 6); ``resistance`` = K^T M^-1 K (6, 6): (force, torque about the
-    centre) of the rigid motion (U, W) in a fluid at rest; ``resistance_factor`` its
-    Cholesky factor; ``inverse`` M^-1 (3n, 3n) in ``precision``'s dtype.
+    ``rigid`` = K (3n, 6) of :func:`rigid_map`; ``mk`` = M^-1 K (3n, 6); ``resistance`` =
+    K^T M^-1 K (6, 6): (force, torque about the centre) of the rigid motion (U, W) in a
+    fluid at rest; ``mobility`` its inverse, (U, W) of a (force, torque); ``inverse`` M^-1
+    (3n, 3n) in ``precision``'s dtype.
     """
 
     body: Body
@@ -138,9 +139,10 @@ class BodyMobility:
     weights: np.ndarray
     eps: float
     factor: tuple[np.ndarray, bool]
+    rigid: np.ndarray
     mk: np.ndarray
     resistance: np.ndarray
-    resistance_factor: tuple[np.ndarray, bool]
+    mobility: np.ndarray
     inverse: np.ndarray
 
     @property
@@ -182,9 +184,10 @@ def body_mobility(body: Body, mu: float, precision: str = "float64") -> BodyMobi
         weights=s.weights,
         eps=body.blob,
         factor=factor,
+        rigid=K,
         mk=mk,
         resistance=resistance,
-        resistance_factor=cho_factor(resistance, lower=True),
+        mobility=np.linalg.inv(resistance),
         inverse=inverse,
     )
 
@@ -245,14 +248,8 @@ def solve_free(
     R = state.rotation
     y = _solved(mob, _to_body(R, u_ext, mob.n_points))
     load = np.concatenate([np.asarray(force, float) @ R, np.asarray(torque, float) @ R])
-    kin = cho_solve(mob.resistance_factor, load + rigid_map_transposed(mob.points, y))
+    kin = mob.mobility @ (load + mob.rigid.T @ y)
     return R @ kin[:3], R @ kin[3:], _forces(mob, R, y, kin)
-
-
-def rigid_map_transposed(points: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """K^T y (6,) of :func:`rigid_map` for y (3n,): the sum of the y_i and of r_i x y_i."""
-    v = y.reshape(-1, 3)
-    return np.concatenate([v.sum(axis=0), np.cross(points, v).sum(axis=0)])
 
 
 def body_source(mob: BodyMobility, state: BodyState, forces: np.ndarray) -> Source:

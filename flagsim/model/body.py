@@ -17,12 +17,14 @@ with errors proportional to h / a whose sign turns with eps / h: the rotational 
 crosses zero near eps = 0.33 h, the translational near 0.37 h (measured for n = 200 to
 2000).  Near the first, at eps = 0.34 h (:data:`EPS_OVER_SPACING`), both stay below 1 %
 from h = a / 3 on.  The default spacing is the body's narrowest radius over
-:data:`POINTS_PER_RADIUS` = 4: a 1 um sphere gets 201 points 0.25 um apart with blobs of
-0.085 um, and drags 0.75 % low in translation and 0.67 % high in rotation; a 2.5 x 0.9 um
-prolate spheroid gets 460 points, its four drags (translation along and across the axis,
-rotation about and across it) within 0.9 % of the exact ones (tests/test_body.py checks
+:data:`POINTS_PER_RADIUS` = 3: a 1 um sphere gets 113 points 0.33 um apart with blobs of
+0.11 um, and drags 0.96 % low in translation and 0.85 % high in rotation; a 2.5 x 0.9 um
+prolate spheroid gets 259 points, its four drags (translation along and across the axis,
+rotation about and across it) within 1.1 % of the exact ones (tests/test_body.py checks
 both).  Halving the spacing roughly halves the errors and costs 4x the points, 64x the
-one-off factorization.
+one-off factorization.  The points set what a body adds to a step (its surface's sums
+with the nodes and one product with its inverse mobility, :mod:`flagsim.dynamics.body`),
+so the default is the coarsest spacing at which the drags stay near 1 %.
 """
 
 from __future__ import annotations
@@ -38,7 +40,7 @@ import numpy as np
 #: rotational (0.33) and translational (0.37) drag errors, nearer the first.
 EPS_OVER_SPACING = 0.34
 #: Default surface points per narrowest radius of the body (spacing = radius / this).
-POINTS_PER_RADIUS = 4.0
+POINTS_PER_RADIUS = 3.0
 #: The coarsest spacing allowed, as a fraction of the narrowest radius.
 COARSEST_SPACING = 0.5
 #: How far (um) a motor may sit off the surface.

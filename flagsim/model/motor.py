@@ -141,3 +141,15 @@ def align_z(axis: np.ndarray) -> np.ndarray:
     if s < 1e-14:
         return np.eye(3) if c > 0 else np.diag([1.0, -1.0, -1.0])
     return rotation_matrix(v / s, math.atan2(s, c))
+
+
+def align_z_quaternion(axis: np.ndarray) -> np.ndarray:
+    """The unit quaternion (w, x, y, z) of :func:`align_z`'s rotation."""
+    a = np.asarray(axis, float)
+    a = a / np.linalg.norm(a)
+    v = np.cross([0.0, 0.0, 1.0], a)
+    s = float(np.linalg.norm(v))
+    if s < 1e-14:
+        return np.array([1.0, 0.0, 0.0, 0.0]) if a[2] > 0 else np.array([0.0, 1.0, 0.0, 0.0])
+    half = 0.5 * math.atan2(s, a[2])
+    return np.concatenate([[math.cos(half)], math.sin(half) * v / s])

@@ -7,6 +7,7 @@ first node, leaving out those that would join two flagella.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -14,7 +15,7 @@ import numpy as np
 from flagsim.model.body import Body
 from flagsim.model.flagellum import Flagellum
 from flagsim.model.geometry import reference_rod
-from flagsim.model.motor import align_z
+from flagsim.model.motor import Motor, align_z
 
 
 @dataclass(frozen=True)
@@ -150,6 +151,39 @@ def build_scene(
         body=body,
         body_center=tuple(float(x) for x in body_center),
         body_free=bool(body_free),
+    )
+
+
+def moved(
+    scene: Scene,
+    rotation: np.ndarray,
+    quaternion: np.ndarray,
+    shift: tuple[float, float, float] = (0.0, 0.0, 0.0),
+) -> Scene:
+    """The cell of ``scene`` (its body, motors and flagella) turned by ``rotation`` (3, 3)
+    about the body's centre, then shifted by ``shift`` (um).  The scene's body is at the
+    identity orientation, so the body's quaternion becomes ``quaternion``, that of
+    ``rotation`` (w, x, y, z)."""
+    R = np.asarray(rotation, float)
+    c = np.asarray(scene.body_center, float)
+
+    def move(x: np.ndarray) -> np.ndarray:
+        return np.asarray(shift, float) + c + (np.asarray(x, float) - c) @ R.T
+
+    def motor(m: Motor | None) -> Motor | None:
+        if m is None:
+            return None
+        axis = tuple((R @ m.axis).tolist())
+        return dataclasses.replace(m, position=tuple(move(m.position).tolist()), axis=axis)
+
+    return dataclasses.replace(
+        scene,
+        flagella=tuple(dataclasses.replace(fl, motor=motor(fl.motor)) for fl in scene.flagella),
+        X0=move(scene.X0),
+        D0=scene.D0 @ R.T,
+        motor_base=scene.motor_base @ R.T,
+        body_center=tuple(move(c).tolist()),
+        body_quaternion=tuple(float(x) for x in quaternion),
     )
 
 
