@@ -21,7 +21,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import xarray as xr
+from omegaconf import OmegaConf
 
+from flagsim.analysis import swimming
 from flagsim.analysis.metrics import (
     BUNDLE_UM,
     MEET_UM,
@@ -64,6 +66,12 @@ ARCHIVES = {
     "fig13": {
         "paper": ["fig12_paper_at_0.695", "fig13_paper"],
         "medium": ["fig12_medium_at_0.695", "fig13_medium"],
+    },
+    # the cell, and one flagellum tethered in space (its reaction on the tether)
+    "swimmer": {
+        "paper": ["tethered_paper"],
+        "medium": ["swimmer_medium"],
+        "quick": ["swimmer_quick", "tethered_quick"],
     },
 }
 
@@ -770,6 +778,22 @@ def pace() -> str:
     )
 
 
+def swimmer() -> str:
+    """The quick swimmer against helix theory, each tethered flagellum's torque against the
+    helix's rotational resistance, and the medium swimmer's means
+    (flagsim.analysis.swimming; second-half means)."""
+    quick = run("swimmer_quick")
+    radius = float(OmegaConf.create(str(quick.attrs["config"])).body.radius)
+    parts = [swimming.table(quick)]
+    parts += [swimming.tethered(run(n), radius) for n in ("tethered_quick", "tethered_paper")]
+    medium = swimming.measured(run("swimmer_medium"))
+    parts.append(
+        f"`swimmer_medium` (ds = 0.045 um): the cell swims at {medium['speed']:.4g} um/s and "
+        f"rolls at {medium['roll']:.4g} Hz against {medium['torque']:.4g} pN nm."
+    )
+    return "\n\n".join(parts)
+
+
 TABLES = {
     **{f"{f}_runs": functools.partial(runs_table, f) for f in ARCHIVES},
     "fig8": fig8,
@@ -782,6 +806,7 @@ TABLES = {
     "fig14": fig14,
     "readme_experiments": readme_experiments,
     "pace": pace,
+    "swimmer": swimmer,
 }
 MARKED = re.compile(r"(<!-- tables.py (?P<name>\w+) -->\n)(?P<body>.*?)(<!-- /tables.py -->)", re.S)
 

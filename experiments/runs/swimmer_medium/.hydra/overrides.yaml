@@ -1,0 +1,4 @@
+- experiment=swimmer
+- resolution=medium
+- t_end=0.05
+- output.progress=false

@@ -1,0 +1,5 @@
+- resolution=paper
+- t_end=0.02
+- output.every=1e-3
+- motor.tether_reaction_on_fluid=false
+- output.progress=false
