@@ -8,13 +8,19 @@ from pathlib import Path
 import numpy as np
 import pytest
 import xarray as xr
+from omegaconf import OmegaConf
 
 import flagsim
 from flagsim.analysis import metrics
 from flagsim.analysis.metrics import axis_tilt_deg, summary, suspect_frames
-from flagsim.analysis.movie import write_movie
+from flagsim.analysis.movie import body_frames, body_mesh, write_movie
+from flagsim.config.build import to_config
+from flagsim.dynamics.body import quaternion_matrix
+from flagsim.model.body import Sphere, Spherocylinder, Spheroid
 
 FIGURES = Path(__file__).resolve().parents[1] / "experiments" / "figures.py"
+
+RUNS = Path(__file__).resolve().parents[1] / "experiments" / "runs"
 
 
 def two_tips(times, gap):
@@ -101,6 +107,32 @@ def test_movie_of_a_run(cycle_run, tmp_path):
     mp4 = write_movie(cycle_run, tmp_path / "run.mp4", fps=10)
     head = mp4.read_bytes()[:12]
     assert head[4:8] == b"ftyp" and mp4.stat().st_size > 5_000
+
+
+@pytest.mark.parametrize(
+    "shape", [Sphere(1.0), Spherocylinder(2.5, 0.9), Spheroid(2.5, 0.9)], ids=type
+)
+def test_the_movies_body_mesh_lies_on_the_body(shape):
+    segments = body_mesh(shape)
+    assert np.abs(shape.signed_distance(segments.reshape(-1, 3))).max() < 1e-3
+    assert np.ptp(segments[..., 2]) == pytest.approx(2 * np.abs(shape.profile(0.0)[1]))
+
+
+def test_movie_of_a_swimming_cell_draws_its_body_where_it_is(tmp_path):
+    """The archived swimmer: each frame's mesh is the body at that frame's pose."""
+    with xr.open_dataset(RUNS / "swimmer_quick" / "result.h5", engine="h5netcdf") as ds:
+        mesh, centres, rotations = body_frames(ds)
+        c, q = ds.body_center.values[-1], ds.body_quaternion.values[-1]
+        shape = to_config(OmegaConf.create(str(ds.attrs["config"]))).body.shape_model()
+    lab = centres[-1] + mesh @ rotations[-1].T  # what the last frame draws
+    assert np.linalg.norm(c) > 0.1  # um: the body has swum
+    back = (lab.reshape(-1, 3) - c) @ quaternion_matrix(q)
+    assert np.abs(shape.signed_distance(back)).max() < 1e-3
+    short = tmp_path / "short.h5"
+    with xr.open_dataset(RUNS / "swimmer_quick" / "result.h5", engine="h5netcdf") as ds:
+        ds.isel(time=slice(0, 4)).load().to_netcdf(short, engine="h5netcdf")
+    mp4 = write_movie(short, tmp_path / "swim.mp4", fps=4)
+    assert mp4.read_bytes()[4:8] == b"ftyp"
 
 
 def test_hook_angle_measures_the_bend_at_the_hook():
