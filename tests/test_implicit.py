@@ -356,7 +356,7 @@ def test_flagella_crossing_near_the_central_one_need_clusters_of_128_nodes():
     low = {}
     for merge in (4, 8):
         step = held_step(model, start, t, 5e-6, block=16, merge=merge)
-        low[merge] = step_map_eigenvalues(model, start.X, start.D, step).real.min()
+        low[merge] = step_map_eigenvalues(model, start, step).real.min()
     assert low[4] < -1.01
     assert low[8] > -1.005
 
@@ -636,7 +636,7 @@ def test_a_tight_bundle_needs_blocks_of_32_nodes():
     low = {}
     for block, merge in ((16, 8), (32, 4)):
         step = held_step(model, start, t, 5e-6, block=block, merge=merge)
-        low[block] = step_map_eigenvalues(model, start.X, start.D, step).real.min()
+        low[block] = step_map_eigenvalues(model, start, step).real.min()
     assert low[16] < -1.1
     assert low[32] > -1.005
 
@@ -756,7 +756,7 @@ def test_a_contact_pair_across_two_clusters_moves_with_its_true_mobility():
     for _ in range(40):
         state = stepper(model, state, t, dt)
         t += dt
-        speeds.append(np.sqrt((model.rates(state, t)[0] ** 2).sum(axis=1)).max())
+        speeds.append(np.sqrt((model.rates(state, t).V ** 2).sum(axis=1)).max())
     cluster = stepper.operator.clusters_of()[2]  # of the one factorization, at the start
     assert stepper.factorizations == int(memory["factorizations"]) + 1
     assert (cluster[stepper.operator.pairs[:, 0]] != cluster[stepper.operator.pairs[:, 1]]).any()

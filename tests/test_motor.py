@@ -84,7 +84,7 @@ def test_twirling_straight_rod_feels_the_line_rotational_drag(short_rod):
     dt = 1e-6
     for i in range(15_000):  # about seven twist-diffusion times zeta_r L^2 / a_3
         state = euler(model, state, i * dt, dt)
-    _, W, _ = model.rates(state, 15_000 * dt)
+    W = model.rates(state, 15_000 * dt).W
     X = state.X
     omega = 2 * math.pi * 100.0
     np.testing.assert_allclose(W[1:, 2], omega, rtol=1e-3)  # every node turns with the motor
@@ -180,7 +180,8 @@ def test_a_cell_body_carries_the_point_motors_reaction_and_keeps_both_free():
     assert scale > 0
     assert np.abs(force).max() < 1e-9 * scale and np.abs(torque).max() < 1e-9 * scale
     # the flow the rod and the tracers move with is that of every source, the body's too
-    V, W, U = body.rates(state, 1e-3)
+    rates = body.rates(state, 1e-3)
+    V, W, U = rates.V, rates.W, rates.U
     mu, sources = body.scene.fluid.viscosity, body.sources(state.X)
     parts = [rs_velocities(state.X, *s, mu) for s in sources]
     u, w = sum(p[0] for p in parts), sum(p[1] for p in parts)

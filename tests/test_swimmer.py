@@ -5,6 +5,7 @@ pushing flagellum swims and rolls the body)."""
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -302,3 +303,26 @@ def test_the_trajectory_figure_is_drawn(tmp_path):
         capture_output=True,
     )
     assert png.stat().st_size > 10_000
+
+
+def test_a_probe_takes_up_a_swimmers_state_with_its_body():
+    """A probe's run state (flagsim.analysis.probes.run_state) of the archived swimmer holds
+    the body's pose at its checkpoint: the body there swims forward at the velocity of the
+    run's last frame, which a pose at t = 0 would not give (its motor nodes would sit
+    micrometres from their mounts)."""
+    import xarray as xr
+
+    from flagsim.analysis.metrics import body_axis
+    from flagsim.analysis.probes import run_state
+
+    run = Path(__file__).resolve().parents[1] / "experiments" / "runs" / "swimmer_quick"
+    rs = run_state(run)
+    state = rs.state()
+    with xr.open_dataset(run / "result.h5", engine="h5netcdf") as ds:
+        last = ds.isel(time=[-1]).load()
+    np.testing.assert_allclose(state.body.center, last.body_center.values[0], atol=1e-4)
+    assert np.linalg.norm(state.body.center) > 0.2  # um: it has swum from the origin
+    U = rs.model.rates(state, rs.t).carried[:3]
+    recorded = last.body_velocity.values[0]
+    assert U @ body_axis(last)[0] > 0  # forward
+    assert np.linalg.norm(U - recorded) < 0.05 * np.linalg.norm(recorded)

@@ -29,6 +29,7 @@ from flagsim.config import compose
 from flagsim.config.build import build_scene_from, flux_disk, to_config
 from flagsim.config.schema import Config
 from flagsim.config.solver import stepper_from
+from flagsim.dynamics.body import BodyState
 from flagsim.dynamics.implicit import held_step, with_settings
 from flagsim.dynamics.rhs import Model, State
 from flagsim.hydro import Disk, disk_flux
@@ -46,7 +47,9 @@ MAX_EPS_OVER_DS = 4.5
 @dataclass
 class RunState:
     """A run's scene at a state: its config, a model of it, the state (X um, D) at time t
-    (s) and what its stepper kept there (``memory``; empty for a state without)."""
+    (s) with what it carries beside its nodes (a cell body's pose, the constant-torque
+    motors' ``drive``), and what its stepper kept there (``memory``; empty for a state
+    without)."""
 
     config: Config
     model: Model
@@ -54,10 +57,14 @@ class RunState:
     D: np.ndarray
     t: float
     memory: dict[str, np.ndarray] = field(default_factory=dict)
+    body: BodyState | None = None
+    drive: np.ndarray | None = None
 
     def state(self) -> State:
         """A copy of the state, without tracers."""
-        return State(self.X.copy(), self.D.copy(), np.zeros((0, 3)))
+        body = None if self.body is None else dataclasses.replace(self.body)
+        drive = None if self.drive is None else self.drive.copy()
+        return State(self.X.copy(), self.D.copy(), np.zeros((0, 3)), body, drive)
 
 
 def run_state(
@@ -94,7 +101,12 @@ def run_state(
         memory = {
             k.removeprefix("stepper_"): data[k] for k in data.files if k.startswith("stepper_")
         }
-        return RunState(config, model, data["X"], data["D"], t, memory)
+        pose = {k.removeprefix("body_"): data[k] for k in data.files if k.startswith("body_")}
+        if model.mobility is not None and not pose:
+            raise ValueError(f"{state or run}: the scene has a cell body, the state no pose")
+        body = BodyState(**pose) if pose else None
+        drive = data["drive"] if "drive" in data.files else model.initial_state().drive
+        return RunState(config, model, data["X"], data["D"], t, memory, body, drive)
 
 
 def _loaded(run: str | Path, state: str | Path | None):
@@ -103,7 +115,7 @@ def _loaded(run: str | Path, state: str | Path | None):
     import h5py
 
     rs = run_state(run, state)
-    rs.model.energy(State(rs.X, rs.D, np.zeros((0, 3))), rs.t)
+    rs.model.energy(rs.state(), rs.t)
     with h5py.File(f"{run}/result.h5", "r") as f:
         centre, normal = np.asarray(f.attrs["flux_disk_center_um"]), f.attrs["flux_disk_normal"]
     return rs, centre, np.asarray(normal)
@@ -216,12 +228,14 @@ def lateral_flow(
     return summary, pd.DataFrame(flow.lateral_flow(rs.model, rs.X, radius, heights))
 
 
-def step_map_eigenvalues(model, X: np.ndarray, D: np.ndarray, step, k: int = 4) -> np.ndarray:
+def step_map_eigenvalues(model, start: State, step, k: int = 4) -> np.ndarray:
     """The ``k`` largest eigenvalues (by modulus) of the linearization of ``step`` (State ->
-    State) at (X, D): central differences of 1e-6 (um, rad) handed to ARPACK, motor nodes
-    held.  |eigenvalue| > 1: the step amplifies a perturbation there."""
+    State) at ``start``'s nodes: central differences of 1e-6 (um, rad) handed to ARPACK,
+    motor nodes held (and what the state carries beside its nodes).  |eigenvalue| > 1: the
+    step amplifies a perturbation there."""
     import scipy.sparse.linalg as sla
 
+    X, D = start.X, start.D
     n = X.shape[0]
     free = np.ones(n, dtype=bool)
     free[model.motor_increments(0.0, 0.0)[0]] = False
@@ -230,7 +244,7 @@ def step_map_eigenvalues(model, X: np.ndarray, D: np.ndarray, step, k: int = 4) 
         v = v.reshape(n, 6)
         turned = np.empty_like(D)
         rotate_frames(D, a * v[:, 3:], 1.0, turned)
-        return State(X + a * v[:, :3], turned, np.zeros((0, 3)))
+        return dataclasses.replace(start, X=X + a * v[:, :3], D=turned)
 
     def apply(v):
         a, b = step(shifted(v, 1e-6)), step(shifted(v, -1e-6))
@@ -254,15 +268,14 @@ def step_map(
     from flagsim.dynamics.steppers import euler
 
     rs = run_state(run, state, "float64")
-    model, X, D, t = rs.model, rs.X, rs.D, rs.t
-    model.loads(X, D, t)
+    model, start, t = rs.model, rs.state(), rs.t
+    model.loads(start.X, start.D, t)
     pairs = model.contact_pairs
     cases = [("euler", 1e-7, lambda y: euler(model, y, t, 1e-7))]
-    start = State(X, D, np.zeros((0, 3)))
     cases += [(f"implicit, block {b}", dt, held_step(model, start, t, dt, block=b)) for b in blocks]
     rows = []
     for name, h, step in cases:
-        ev = step_map_eigenvalues(model, X, D, step)
+        ev = step_map_eigenvalues(model, start, step)
         rows.append(
             {
                 "t_s": t,
@@ -486,7 +499,7 @@ def bundle_motion(
         t = t0 + (i + 1) * dt
         if (i + 1) % per or t - t0 < skip - 1e-12:
             continue
-        V = model.rates(st, t)[0]
+        V = model.rates(st, t).V
         _, omega, rest = rigid_motion(st.X[filament], V[filament])
         elastic = (model.g - model.g_contact)[filament].sum(0)
         samples.append(

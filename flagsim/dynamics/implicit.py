@@ -444,12 +444,10 @@ def explicit_part(model: Model, state: State, t: float, h: float) -> tuple[np.nd
     velocities (T, 3) um/s, and what the state carries beside its nodes at the substep's
     end (:meth:`Model.advanced`: the body's pose, the torque motors' drive)."""
     rates = model.rates(state, t)
-    V, W, U = rates[:3]
-    rate = rates[3] if len(rates) > 3 else None
-    rhs = h * np.hstack([V, W])
-    nodes, motor = model.motor_increments(t, t + h, state, rate)
+    rhs = h * np.hstack([rates.V, rates.W])
+    nodes, motor = model.motor_increments(t, t + h, state, rates.carried)
     rhs[nodes] = motor
-    return rhs, U, model.advanced(state, rate, h)
+    return rhs, rates.U, model.advanced(state, rates.carried, h)
 
 
 def moved(

@@ -66,6 +66,26 @@ class State:
     drive: np.ndarray | None = None
 
 
+@dataclass(frozen=True)
+class Rates:
+    """f(y) of a state (:meth:`Model.rates`): node velocity V (N, 3) um/s, triad angular
+    velocity W (N, 3) rad/s, tracer velocity U (T, 3) um/s, and the rates of what the state
+    carries beside its nodes, flat (None: nothing): the body's (U um/s, W rad/s) (6,), then
+    the constant-torque motors' d(angle)/dt (rad/s) and d(rate)/dt (Hz/s), (M,) each."""
+
+    V: np.ndarray
+    W: np.ndarray
+    U: np.ndarray
+    carried: np.ndarray | None = None
+
+    def mean(self, other: Rates) -> Rates:
+        """The mean of two stages' rates (Heun's)."""
+        carried = None if self.carried is None else 0.5 * (self.carried + other.carried)
+        return Rates(
+            0.5 * (self.V + other.V), 0.5 * (self.W + other.W), 0.5 * (self.U + other.U), carried
+        )
+
+
 def _soa(a: np.ndarray, dtype) -> np.ndarray:
     """(n, 3) -> contiguous (3, n) of ``dtype``, for the Stokes kernels."""
     return np.ascontiguousarray(a.T, dtype)
@@ -366,11 +386,10 @@ class Model:
         J[self._silent] = 0.0
         return J
 
-    def rates(self, state: State, t: float) -> tuple[np.ndarray, ...]:
-        """Node velocity V (N, 3) um/s, triad angular velocity W (N, 3) rad/s, tracer
-        velocity U (T, 3) um/s, and with a cell body its (U um/s, W rad/s) (6,).  V and W
-        of motor nodes are left as the fluid's: :meth:`constrain`, which every stepper
-        calls after each update, overrides them."""
+    def rates(self, state: State, t: float) -> Rates:
+        """f(y) at ``state`` and ``t`` (:class:`Rates`).  V and W of motor nodes are left as
+        the fluid's: :meth:`constrain`, which every stepper calls after each update,
+        overrides them."""
         g, m = self.state_loads(state, t)
         sc = self.scene
         dtype = self._dtype
@@ -396,13 +415,11 @@ class Model:
                 rs_u_soa(_soa(state.P, kind), *body, blob, mu, u)
                 U = U + u.T
         if self.mobility is not None or self._driven.size:
-            return V, W, U, self._carried_rates(state, t)
-        return V, W, U
+            return Rates(V, W, U, self._carried_rates(state, t))
+        return Rates(V, W, U)
 
     def _carried_rates(self, state: State, t: float) -> np.ndarray:
-        """The rates of what the state carries beside its nodes, flat: the body's (U um/s,
-        W rad/s) (6,) with a body, then the constant-torque motors' d(angle)/dt (rad/s)
-        and d(rate)/dt (Hz/s), (M,) each."""
+        """:attr:`Rates.carried` of ``state`` at ``t``."""
         parts = [self.body_kinematics] if self.mobility is not None else []
         if self._driven.size:
             motors = [self._motors[i][1] for i in self._driven]

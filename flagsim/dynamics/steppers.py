@@ -3,7 +3,7 @@
 Positions advance with the velocity; triads turn rigidly by W dt (Rodrigues), so they stay
 orthonormal to round-off whatever the scheme.  Motor nodes are re-imposed after every stage.
 What the state carries beside its nodes (a cell body's pose, constant-torque motors) advances
-with the fourth rate of :meth:`Model.rates`, by the same scheme as the nodes.
+with :attr:`Rates.carried`, by the same scheme as the nodes.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from flagsim.dynamics.rhs import Model, State
+from flagsim.dynamics.rhs import Model, Rates, State
 from flagsim.kernels.rod import rotate_frames
 
 Stepper = Callable[[Model, State, float, float], State]
@@ -22,14 +22,12 @@ class BlowupError(RuntimeError):
     """The state became non-finite, a strain passed its bound, or no step could be taken."""
 
 
-def _advance(model: Model, state: State, rates, t_new: float, dt: float) -> State:
-    """``state`` moved by ``rates`` = (V, W, U[, body]) over dt, with the motors set for
-    t_new."""
-    V, W, U = rates[:3]
+def _advance(model: Model, state: State, rates: Rates, t_new: float, dt: float) -> State:
+    """``state`` moved by ``rates`` over dt, with the motors set for t_new."""
     D = np.empty_like(state.D)
-    rotate_frames(state.D, W, dt, D)
-    carried = model.advanced(state, rates[3] if len(rates) > 3 else None, dt)
-    new = State(state.X + dt * V, D, state.P + dt * U, **carried)
+    rotate_frames(state.D, rates.W, dt, D)
+    carried = model.advanced(state, rates.carried, dt)
+    new = State(state.X + dt * rates.V, D, state.P + dt * rates.U, **carried)
     model.constrain(new, t_new)
     return new
 
@@ -48,8 +46,7 @@ def heun(model: Model, state: State, t: float, dt: float) -> State:
     """
     k1 = model.rates(state, t)
     k2 = model.rates(_advance(model, state, k1, t + dt, dt), t + dt)
-    mean = tuple(0.5 * (a + b) for a, b in zip(k1, k2, strict=True))
-    return _advance(model, state, mean, t + dt, dt)
+    return _advance(model, state, k1.mean(k2), t + dt, dt)
 
 
 STEPPERS: dict[str, Stepper] = {"euler": euler, "heun": heun}
@@ -111,8 +108,7 @@ class Adaptive:
                 k1 = model.rates(state, t)
             predictor = _advance(model, state, k1, t + h, h)
             k2 = model.rates(predictor, t + h)
-            mean = tuple(0.5 * (a + b) for a, b in zip(k1, k2, strict=True))
-            new = _advance(model, state, mean, t + h, h)
+            new = _advance(model, state, k1.mean(k2), t + h, h)
             error = self._error(new, predictor)
             ok = bool(np.isfinite(error)) and error <= 1.0
             factor = 0.2 if not np.isfinite(error) else 0.9 / max(error, 1e-12) ** 0.5
