@@ -10,9 +10,9 @@ tethered cell body of the same radius behind them (motor.body_radius), and "poin
 paper's point motor.  Each runs ``--warm`` simulated seconds first (compiles, first
 factorizations), then ``--span`` timed, the four in turn ``--repeats`` times (medians):
 side by side, so that a machine's load weighs on all alike.  The body adds its surface's
-sums (u at its points from the nodes, (u, w) at the nodes from its points: about as many
-pairs as the nodes' own sums for ecoli's 559 points against 608 nodes) and one product with
-its inverse mobility a step; the rest is the flagella's.  Like the flagsim command
+sums (u at its points from the nodes, (u, w) at the nodes from its points: for ecoli's 314
+points against 608 nodes at quick, each half the pairs of the nodes' own sums) and one
+product with its inverse mobility a step; the rest is the flagella's.  Like the flagsim command
 (flagsim/__init__.py), the benchmarks run with one BLAS thread unless the user sets one.
 """
 

@@ -27,7 +27,7 @@ import xarray as xr
 from omegaconf import OmegaConf
 
 from flagsim.analysis import helix_theory as ht
-from flagsim.analysis.metrics import body_axis
+from flagsim.analysis.metrics import all_pairs_near, body_axis, swimming, window
 from flagsim.model.polymorph import TABLE_I
 
 PN_NM = 1e-6  # g um^2/s^2 in pN nm
@@ -169,3 +169,26 @@ def tethered(ds: xr.Dataset, body_radius: float) -> str:
         f"SBT {sbt:.4g} pN nm, ratio {torque / sbt:.2f}; the SBT radius turning against it: "
         f"{fit:.3f} um, at which SBT's cell swims at {speed:.4g} um/s."
     )
+
+
+def run_window(ds: xr.Dataset, start: float, end: float) -> dict:
+    """A swimming cell's run over the output times from ``start`` to ``end`` (s): the
+    measures of :func:`flagsim.analysis.metrics.swimming` there (net speed, body roll,
+    bundle rate), the speed per motor turn (um) and the unit direction of the net
+    displacement of the body's centre."""
+    when = window(ds.time.values, start, end)
+    out = swimming(ds, when)
+    center = ds.body_center.values[when]
+    step = center[-1] - center[0]
+    out["direction"] = step / np.linalg.norm(step)
+    out["speed_per_turn_um"] = out["mean_swim_speed_um_s"] / float(
+        np.nanmean(ds.motor_rate.values[when])
+    )
+    out["complete_bundle_fraction"] = float(np.mean(all_pairs_near(ds)[when]))
+    return out
+
+
+def tumble_angle(before: dict, after: dict) -> float:
+    """The change of swimming direction (degrees) between two :func:`run_window`s."""
+    c = float(np.clip(before["direction"] @ after["direction"], -1.0, 1.0))
+    return math.degrees(math.acos(c))

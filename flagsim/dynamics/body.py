@@ -42,6 +42,7 @@ O(|eps^2 - blob^2| / d^2) at distance d, as for the tethered body's single blob.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -67,10 +68,25 @@ class BodyState:
     velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))
     angular_velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
-    @property
+    @functools.cached_property
     def rotation(self) -> np.ndarray:
-        """The (3, 3) matrix of :attr:`quaternion`: lab vector = R @ body vector."""
+        """The (3, 3) matrix of :attr:`quaternion`: lab vector = R @ body vector (a pose is
+        not changed in place: a step makes a new one)."""
         return quaternion_matrix(self.quaternion)
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b over the last axis (length 3): np.cross's formula without its per-call cost,
+    which the few small vectors of a body's step would pay several times a step."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    return np.stack(
+        [
+            a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
+            a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+            a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0],
+        ],
+        axis=-1,
+    )
 
 
 # Quaternions (w, x, y, z); q and -q are the same rotation.
@@ -78,7 +94,9 @@ class BodyState:
 
 def quaternion_matrix(q: np.ndarray) -> np.ndarray:
     """Rotation matrix (3, 3) of the unit quaternion q."""
-    w, x, y, z = np.asarray(q, float) / np.linalg.norm(q)
+    w, x, y, z = (float(c) for c in q)
+    n = math.sqrt(w * w + x * x + y * y + z * z)
+    w, x, y, z = w / n, x / n, y / n, z / n
     return np.array(
         [
             [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
@@ -90,25 +108,33 @@ def quaternion_matrix(q: np.ndarray) -> np.ndarray:
 
 def rotation_quaternion(rotation_vector: np.ndarray) -> np.ndarray:
     """Unit quaternion of a right-handed turn by |v| (rad) about v / |v|."""
-    v = np.asarray(rotation_vector, float)
-    angle = float(np.linalg.norm(v))
+    x, y, z = (float(c) for c in rotation_vector)
+    angle = math.sqrt(x * x + y * y + z * z)
     if angle == 0.0:
         return np.array([1.0, 0.0, 0.0, 0.0])
-    return np.concatenate([[math.cos(0.5 * angle)], math.sin(0.5 * angle) * v / angle])
+    s = math.sin(0.5 * angle) / angle
+    return np.array([math.cos(0.5 * angle), s * x, s * y, s * z])
 
 
 def quaternion_product(p: np.ndarray, q: np.ndarray) -> np.ndarray:
     """p q: the rotation q followed by p."""
-    pw, pv = p[0], np.asarray(p[1:], float)
-    qw, qv = q[0], np.asarray(q[1:], float)
-    return np.concatenate([[pw * qw - pv @ qv], pw * qv + qw * pv + np.cross(pv, qv)])
+    pw, px, py, pz = (float(c) for c in p)
+    qw, qx, qy, qz = (float(c) for c in q)
+    return np.array(
+        [
+            pw * qw - px * qx - py * qy - pz * qz,
+            pw * qx + qw * px + (py * qz - pz * qy),
+            pw * qy + qw * py + (pz * qx - px * qz),
+            pw * qz + qw * pz + (px * qy - py * qx),
+        ]
+    )
 
 
 def advance_quaternion(q: np.ndarray, angular_velocity: np.ndarray, dt: float) -> np.ndarray:
     """q after turning at the constant lab-frame ``angular_velocity`` (rad/s) for ``dt`` (s):
     exact for a constant rate, renormalized so that round-off does not build up."""
     out = quaternion_product(rotation_quaternion(np.asarray(angular_velocity) * dt), q)
-    return out / np.linalg.norm(out)
+    return out / math.sqrt(float(out @ out))
 
 
 def advance_body(state: BodyState, dt: float) -> BodyState:
@@ -294,7 +320,7 @@ def gather_load(
     """Total force (3,) and torque (3,) about ``center`` of loads (n, 3) at points ``at``
     (n, 3): the motors' reactions moved onto the body with their moments."""
     arms = np.asarray(at, float) - np.asarray(center, float)
-    return forces.sum(axis=0), (torques + np.cross(arms, forces)).sum(axis=0)
+    return forces.sum(axis=0), (torques + cross(arms, forces)).sum(axis=0)
 
 
 def mount_frames(body: Body, state: BodyState) -> tuple[np.ndarray, np.ndarray]:
@@ -315,6 +341,6 @@ def mount_motion(body: Body, state: BodyState, rates: np.ndarray) -> tuple[np.nd
     the motors turn at ``rates`` (M,) Hz relative to the body: the body's rigid motion plus
     2 pi rate about each mount's axis."""
     at, base = mount_frames(body, state)
-    v = state.velocity + np.cross(state.angular_velocity, at - state.center)
+    v = state.velocity + cross(state.angular_velocity, at - state.center)
     w = state.angular_velocity + 2.0 * math.pi * np.asarray(rates, float)[:, None] * base[:, 2]
     return v, w

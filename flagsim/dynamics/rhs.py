@@ -35,6 +35,7 @@ from flagsim.dynamics.body import (
     BodyState,
     advance_body,
     body_mobility,
+    cross,
     gather_load,
     solve_free,
     surface_forces,
@@ -269,7 +270,7 @@ class Model:
         if self._bodied.size:
             k = self._bodied
             self.body_g[0] = self.g[k].sum(axis=0)
-            self.body_m[0] = (self.m[k] + np.cross(self.body_arms(X), self.g[k])).sum(axis=0)
+            self.body_m[0] = (self.m[k] + cross(self.body_arms(X), self.g[k])).sum(axis=0)
             self.g[k] = 0.0
             self.m[k] = 0.0
         if self.mobility is not None:
@@ -494,7 +495,7 @@ class Model:
         dq[:, 3:] = turn[:, None] * base[:, 2]
         if body is not None and carried is not None and self.scene.body_free:
             h, U, W = t1 - t0, carried[:3], carried[3:6]
-            dq[:, :3] = h * (U + np.cross(W, state.X[self._held] - body.center))
+            dq[:, :3] = h * (U + cross(W, state.X[self._held] - body.center))
             dq[:, 3:] += h * W
         return self._held, dq
 
