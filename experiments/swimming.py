@@ -1,5 +1,5 @@
-"""The single-flagellum swimmer against helix theory: a Markdown table for docs/results.md
-("Free-swimming cell"; python experiments/tables.py writes it there from the archived runs).
+"""The single-flagellum swimmer against helix theory: a Markdown table for docs/swimming.md
+(python experiments/tables.py writes it there from the archived runs).
 
     python experiments/swimming.py [RESULT.h5 [TETHERED.h5 ...] | OVERRIDE ...]
 

@@ -44,11 +44,16 @@ from flagsim.analysis.metrics import (
 
 ROOT = Path(__file__).resolve().parents[1]
 RUNS = ROOT / "experiments" / "runs"
-DOCS = [ROOT / "docs" / "results.md", ROOT / "docs" / "performance.md", ROOT / "README.md"]
+DOCS = [ROOT / "docs" / name for name in ("results.md", "swimming.md", "performance.md")] + [
+    ROOT / "README.md"
+]
 PRESETS = ("paper", "medium", "quick")
 NONE = "no archived run"
 REVERSAL_S, CCW_AGAIN_S = 0.7, 0.9  # Figs. 12-13: the cycle's first and last transitions
-ONE_FLAGELLUM = "fig9_paper_n1"  # the denominator of Fig. 9's ratios, at either preset
+ONE_FLAGELLUM = "fig9_paper_n1"
+ECOLI = (
+    "ecoli_quick"  # the peritrichous cell  # the denominator of Fig. 9's ratios, at either preset
+)
 
 # figure -> preset -> archived runs (directories or sweep tables) that hold it
 ARCHIVES = {
@@ -73,6 +78,7 @@ ARCHIVES = {
         "medium": ["swimmer_medium"],
         "quick": ["swimmer_quick", "tethered_quick"],
     },
+    "ecoli": {"quick": [ECOLI]},
 }
 
 
@@ -794,6 +800,62 @@ def swimmer() -> str:
     return "\n\n".join(parts)
 
 
+ECOLI_APART = (0.04, 0.08)  # s: spun up, the flagella not yet together
+ECOLI_RUN = 0.1  # s: the run window's length, before the reversal and at the end
+
+
+def ecoli() -> str:
+    """The peritrichous cell beside the measurements: its runs (flagella apart, bundled
+    before the reversal, and at the end) and the tumble between the last two
+    (flagsim.analysis.swimming)."""
+    ds = run(ECOLI)
+    cfg = OmegaConf.create(str(ds.attrs["config"]))
+    t_end = float(ds.time.values[-1])
+    reversal = float(cfg.polymorph.start)
+    ccw = reversal + 2 * float(cfg.polymorph.interval)  # the motor turns CCW again
+    windows = {
+        "apart": ECOLI_APART,
+        "bundled, before the reversal": (reversal - ECOLI_RUN, reversal),
+    }
+    if t_end >= ccw + ECOLI_RUN:
+        windows["at the end"] = (t_end - ECOLI_RUN, t_end)
+    got = {name: swimming.run_window(ds, *w) for name, w in windows.items() if t_end >= w[1]}
+    rows = [
+        ("swimming speed (µm/s)", "mean_swim_speed_um_s", "{:.3g}", "~25–30 (Darnton et al.)"),
+        ("speed per motor turn (µm)", "speed_per_turn_um", "{:.3g}", "–"),
+        ("body roll (Hz)", "body_roll_rate_hz", "{:.3g}", "several times slower than the bundle"),
+        ("bundle rate in the lab (Hz)", "bundle_rate_hz", "{:.3g}", ">100 (Darnton et al.)"),
+        ("frames with a complete bundle", "complete_bundle_fraction", "{:.2f}", "–"),
+    ]
+    header = ["quantity", *[f"{n} ({_t(w[0])}–{_t(w[1])} s)" for n, w in windows.items()]]
+    body = []
+    for label, key, fmt, measured in rows:
+        cells = [fmt.format(got[n][key]) if n in got else "not reached" for n in windows]
+        body.append([label, *cells, measured])
+    ratio = [
+        f"{got[n]['bundle_rate_hz'] / got[n]['body_roll_rate_hz']:.2g}"
+        if n in got
+        else "not reached"
+        for n in windows
+    ]
+    body.append(["bundle rate ÷ body roll", *ratio, "several (Darnton et al.)"])
+    out = _table([*header, "measured"], body)
+    last = "at the end"
+    if last in got:
+        before = got["bundled, before the reversal"]
+        angle = swimming.tumble_angle(before, got[last])
+        out += (
+            f"\n\nThe tumble: the net swimming direction turned {angle:.0f}° from the run before "
+            f"the reversal to the run at the end (Berg & Brown 1972: 68° on average)."
+        )
+    else:
+        out += (
+            f"\n\nThe tumble is not measured: the archived run ends at {_t(t_end)} s, before "
+            f"{_t(ccw + ECOLI_RUN)} s ({ECOLI_RUN} s after the motor turns CCW again)."
+        )
+    return out
+
+
 TABLES = {
     **{f"{f}_runs": functools.partial(runs_table, f) for f in ARCHIVES},
     "fig8": fig8,
@@ -807,6 +869,7 @@ TABLES = {
     "readme_experiments": readme_experiments,
     "pace": pace,
     "swimmer": swimmer,
+    "ecoli": ecoli,
 }
 MARKED = re.compile(r"(<!-- tables.py (?P<name>\w+) -->\n)(?P<body>.*?)(<!-- /tables.py -->)", re.S)
 

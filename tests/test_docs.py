@@ -25,7 +25,9 @@ def _pages() -> list[Path]:
     return [ROOT / "README.md", *sorted(DOCS.rglob("*.md"))]
 
 
-@pytest.mark.parametrize("doc", ["docs/results.md", "docs/performance.md", "README.md"])
+@pytest.mark.parametrize(
+    "doc", ["docs/results.md", "docs/swimming.md", "docs/performance.md", "README.md"]
+)
 def test_the_results_tables_are_the_archived_runs(doc):
     """Every table between tables.py markers is what experiments/tables.py computes from
     experiments/runs/ now (python experiments/tables.py rewrites them)."""
