@@ -355,3 +355,20 @@ def test_a_tumble_is_the_turn_between_the_runs_either_side():
     assert after["speed_per_turn_um"] == pytest.approx(0.1)
     assert before["complete_bundle_fraction"] == 1.0
     assert tumble_angle(before, after) == pytest.approx(60.0)
+
+
+def test_bundle_motion_of_a_swimmer_reads_its_body_speed_and_no_contact():
+    """`flagsim-probe bundle-motion` stepped on from the archived swimmer: the body goes on
+    forward at the speed its run recorded, and one flagellum has no contact load."""
+    import xarray as xr
+
+    from flagsim.analysis.metrics import body_axis
+    from flagsim.analysis.probes import bundle_motion
+
+    run = Path(__file__).resolve().parents[1] / "experiments" / "runs" / "swimmer_quick"
+    rows = bundle_motion(run, None, 1e-3, 2.5e-4, 0.0)
+    with xr.open_dataset(run / "result.h5", engine="h5netcdf") as ds:
+        last = ds.isel(time=[-1]).load()
+    recorded = float(last.body_velocity.values[0] @ body_axis(last)[0])
+    assert rows["body_forward_um_s"][0] == pytest.approx(recorded, rel=0.03)
+    assert rows["contact_pN"][0] == 0.0

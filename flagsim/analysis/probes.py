@@ -463,6 +463,13 @@ def refresh(
     return pd.DataFrame([euler_row | {"wall_s": round(wall, 1)}, *rows])
 
 
+def _forward(state: State, rates) -> dict:
+    """A cell body's velocity along its axis (um/s), as a sample's column; none without."""
+    if state.body is None:
+        return {}
+    return {"body_forward_um_s": float(rates.carried[:3] @ state.body.rotation[:, 2])}
+
+
 def bundle_motion(
     run: str | Path,
     state: str | Path | None,
@@ -478,10 +485,12 @@ def bundle_motion(
     filaments' nodes (s > a quarter of each filament; :func:`~flagsim.analysis.metrics.
     rigid_motion`) as a turn about the disk's normal (Hz) and the tilt of its axis (deg),
     the root-mean-square node speed and the part of it no rigid motion explains (um/s),
-    the filaments' elastic thrust along the normal (pN) and the contact pairs: medians and
-    10-90 % ranges over the span.  ``overrides``: config changes (e.g.
-    ``solver.dt=2.5e-6``, to see what the step decides); ``every_sample``: a row per
-    sample instead, to pair runs at other steps sample by sample."""
+    the filaments' elastic thrust along the normal (pN), the contact pairs and the sum of
+    the contact forces' magnitudes on the nodes (pN), and with a cell body its velocity
+    along its axis (um/s, > 0 forward): medians and 10-90 % ranges over the span.
+    ``overrides``: config changes (e.g. ``solver.dt=2.5e-6``, to see what the step
+    decides); ``every_sample``: a row per sample instead, to pair runs at other steps
+    sample by sample."""
     from flagsim.analysis.metrics import rigid_motion
 
     rs = run_state(run, state, None, overrides)
@@ -499,7 +508,8 @@ def bundle_motion(
         t = t0 + (i + 1) * dt
         if (i + 1) % per or t - t0 < skip - 1e-12:
             continue
-        V = model.rates(st, t).V
+        rates = model.rates(st, t)
+        V = rates.V
         _, omega, rest = rigid_motion(st.X[filament], V[filament])
         elastic = (model.g - model.g_contact)[filament].sum(0)
         samples.append(
@@ -516,7 +526,9 @@ def bundle_motion(
                 "not_rigid_um_s": np.sqrt((rest**2).sum(1).mean()),
                 "thrust_pN": elastic @ normal * 1e3,
                 "contact_pairs": float(model.contact_pairs),
+                "contact_pN": np.linalg.norm(model.g_contact, axis=1).sum() * 1e3,
             }
+            | _forward(st, rates)
         )
     if not samples:
         raise ValueError(
