@@ -844,9 +844,11 @@ def ecoli() -> str:
     if last in got:
         before = got["bundled, before the reversal"]
         angle = swimming.tumble_angle(before, got[last])
+        axis = swimming.tumble_angle(before, got[last], "axis")
         out += (
-            f"\n\nThe tumble: the net swimming direction turned {angle:.0f}° from the run before "
-            f"the reversal to the run at the end (Berg & Brown 1972: 68° on average)."
+            f"\n\nThe tumble: from the run before the reversal to the run at the end the net "
+            f"swimming direction turned {angle:.0f}° and the body's mean axis {axis:.0f}° "
+            "(Berg & Brown 1972: 68° on average, by the swimming direction)."
         )
     else:
         out += (

@@ -330,8 +330,9 @@ def test_a_probe_takes_up_a_swimmers_state_with_its_body():
 
 def test_a_tumble_is_the_turn_between_the_runs_either_side():
     """flagsim.analysis.swimming: a cell that runs along +z at 20 um/s, then along a
-    direction 60 degrees from it at 10 um/s, its motors at 100 Hz and its two tips together:
-    each run's net speed, speed per motor turn and direction, and a 60 degree tumble."""
+    direction 60 degrees from it at 10 um/s, its axis with it, its motors at 100 Hz and its
+    two tips together: each run's net speed, speed per motor turn and direction, and a 60
+    degree tumble of its path and of its axis."""
     import xarray as xr
 
     from flagsim.analysis.swimming import run_window, tumble_angle
@@ -340,21 +341,26 @@ def test_a_tumble_is_the_turn_between_the_runs_either_side():
     turned = np.array([math.sin(math.pi / 3), 0.0, math.cos(math.pi / 3)])
     first = np.outer(20.0 * np.minimum(t, 0.1), [0.0, 0.0, 1.0])
     center = first + np.outer(10.0 * np.maximum(t - 0.1, 0.0), turned)
+    # the body's axis along each run: +z, then turned 60 degrees about y
+    quaternions = np.where(
+        (t > 0.1)[:, None], rotation_quaternion([0.0, math.pi / 3, 0.0]), [1.0, 0.0, 0.0, 0.0]
+    )
     ds = xr.Dataset(
         {
             "body_center": (("time", "xyz"), center),
-            "body_quaternion": (("time", "quaternion"), np.tile([1.0, 0, 0, 0], (t.size, 1))),
+            "body_quaternion": (("time", "quaternion"), quaternions),
             "body_angular_velocity": (("time", "xyz"), np.zeros((t.size, 3))),
             "motor_rate": (("time", "flagellum"), np.full((t.size, 2), 100.0)),
             "tip": (("time", "flagellum", "xyz"), np.zeros((t.size, 2, 3))),
         },
         coords={"time": t},
     )
-    before, after = run_window(ds, 0.0, 0.1), run_window(ds, 0.1, 0.2)
+    before, after = run_window(ds, 0.0, 0.099), run_window(ds, 0.101, 0.2)
     assert before["mean_swim_speed_um_s"] == pytest.approx(20.0)
     assert after["speed_per_turn_um"] == pytest.approx(0.1)
     assert before["complete_bundle_fraction"] == 1.0
     assert tumble_angle(before, after) == pytest.approx(60.0)
+    assert tumble_angle(before, after, "axis") == pytest.approx(60.0)
 
 
 def test_bundle_motion_of_a_swimmer_reads_its_body_speed_and_no_contact():

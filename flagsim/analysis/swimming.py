@@ -174,13 +174,15 @@ def tethered(ds: xr.Dataset, body_radius: float) -> str:
 def run_window(ds: xr.Dataset, start: float, end: float) -> dict:
     """A swimming cell's run over the output times from ``start`` to ``end`` (s): the
     measures of :func:`flagsim.analysis.metrics.swimming` there (net speed, body roll,
-    bundle rate), the speed per motor turn (um) and the unit direction of the net
-    displacement of the body's centre."""
+    bundle rate), the speed per motor turn (um), the unit direction of the net
+    displacement of the body's centre and the body's mean axis (unit)."""
     when = window(ds.time.values, start, end)
     out = swimming(ds, when)
     center = ds.body_center.values[when]
     step = center[-1] - center[0]
     out["direction"] = step / np.linalg.norm(step)
+    axis = body_axis(ds)[when].mean(axis=0)
+    out["axis"] = axis / np.linalg.norm(axis)
     out["speed_per_turn_um"] = out["mean_swim_speed_um_s"] / float(
         np.nanmean(ds.motor_rate.values[when])
     )
@@ -188,7 +190,8 @@ def run_window(ds: xr.Dataset, start: float, end: float) -> dict:
     return out
 
 
-def tumble_angle(before: dict, after: dict) -> float:
-    """The change of swimming direction (degrees) between two :func:`run_window`s."""
-    c = float(np.clip(before["direction"] @ after["direction"], -1.0, 1.0))
+def tumble_angle(before: dict, after: dict, key: str = "direction") -> float:
+    """The change (degrees) between two :func:`run_window`s of the swimming ``direction``,
+    or of the body's mean ``axis``."""
+    c = float(np.clip(before[key] @ after[key], -1.0, 1.0))
     return math.degrees(math.acos(c))
