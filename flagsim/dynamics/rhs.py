@@ -403,7 +403,7 @@ class Model:
         U = self._u_tracers.T.astype(np.float64) if state.P.shape[0] else state.P
         for k, (at, gs, ms, blob) in enumerate(self.sources(state.X)[1:]):
             # the tethered body's one blob: float64, N pairs; a free body's surface: in the
-            # sums' precision, as many pairs as the nodes' own sums
+            # sums' precision, N pairs per surface point
             free = self.mobility is not None and not (k == 0 and self._bodied.size)
             kind = dtype if free else np.float64
             body, mu = (_soa(at, kind), _soa(gs, kind), _soa(ms, kind)), sc.fluid.viscosity
