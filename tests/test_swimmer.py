@@ -378,3 +378,18 @@ def test_bundle_motion_of_a_swimmer_reads_its_body_speed_and_no_contact():
     recorded = float(last.body_velocity.values[0] @ body_axis(last)[0])
     assert rows["body_forward_um_s"][0] == pytest.approx(recorded, rel=0.03)
     assert rows["contact_pN"][0] == 0.0
+
+
+def test_a_probe_whose_changes_blow_the_run_up_says_so_without_a_traceback():
+    """`flagsim-probe bundle-motion` stepping the archived swimmer on with its motor at
+    1e7 Hz: the run blows up, and the probe says where, exit status 1, no traceback."""
+    import subprocess
+    import sys
+
+    run = Path(__file__).resolve().parents[1] / "experiments" / "runs" / "swimmer_quick"
+    args = ["bundle-motion", str(run), "motor.rate=1e7", "--span", "1e-4", "--skip", "0"]
+    done = subprocess.run(
+        [sys.executable, "-m", "flagsim.cli.probe", *args], capture_output=True, text=True
+    )
+    assert done.returncode == 1
+    assert "the run blew up" in done.stderr and "Traceback" not in done.stderr

@@ -20,6 +20,7 @@ import argparse
 
 from flagsim.analysis import probes
 from flagsim.analysis.markdown import markdown
+from flagsim.dynamics.steppers import BlowupError
 
 RUN = "a job directory (its .hydra/config.yaml gives the scene)"
 STATE = "an .npz with X, D, t (default: the run's checkpoint)"
@@ -136,6 +137,8 @@ def main(argv: list[str] | None = None) -> None:
         print(_table(a))
     except ValueError as e:  # a span, interval or spacing that cannot be measured
         p.error(str(e))
+    except BlowupError as e:  # the scene, stepped on with the probe's changes, blew up
+        p.exit(1, f"flagsim-probe: the run blew up: {e}\n")
 
 
 if __name__ == "__main__":

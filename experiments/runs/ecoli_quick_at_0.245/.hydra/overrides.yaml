@@ -1,0 +1,5 @@
+- experiment=ecoli
+- resolution=quick
+- body.spacing=0.15
+- output.progress=false
+- resume=true
