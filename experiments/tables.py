@@ -801,7 +801,8 @@ def swimmer() -> str:
 
 
 ECOLI_APART = (0.04, 0.08)  # s: spun up, the flagella not yet together
-ECOLI_RUN = 0.1  # s: the run window's length, before the reversal and at the end
+ECOLI_RUN = 0.1  # s: the run window before the reversal
+ECOLI_END = 0.05  # s: the window at the run's end, after the motor turns CCW again
 
 
 def ecoli() -> str:
@@ -817,8 +818,8 @@ def ecoli() -> str:
         "apart": ECOLI_APART,
         "bundled, before the reversal": (reversal - ECOLI_RUN, reversal),
     }
-    if t_end >= ccw + ECOLI_RUN:
-        windows["at the end"] = (t_end - ECOLI_RUN, t_end)
+    if t_end >= ccw + ECOLI_END:
+        windows["at the end"] = (t_end - ECOLI_END, t_end)
     got = {name: swimming.run_window(ds, *w) for name, w in windows.items() if t_end >= w[1]}
     rows = [
         ("swimming speed (µm/s)", "mean_swim_speed_um_s", "{:.3g}", "~25–30 (Darnton et al.)"),
@@ -853,7 +854,7 @@ def ecoli() -> str:
     else:
         out += (
             f"\n\nThe tumble is not measured: the archived run ends at {_t(t_end)} s, before "
-            f"{_t(ccw + ECOLI_RUN)} s ({ECOLI_RUN} s after the motor turns CCW again)."
+            f"{_t(ccw + ECOLI_END)} s ({ECOLI_END} s after the motor turns CCW again)."
         )
     return out
 
