@@ -23,7 +23,9 @@ import shutil
 import sys
 from pathlib import Path
 
+import numpy as np
 import xarray as xr
+from omegaconf import OmegaConf
 
 ROOT = Path(__file__).resolve().parent
 ARCHIVE = ROOT / "runs"
@@ -45,6 +47,7 @@ def save(job: Path, archive: Path = ARCHIVE) -> Path:
             shutil.copy2(src, dest / name)
     with xr.open_dataset(job / "result.h5", engine="h5netcdf") as ds:
         ds.load()
+    ds = _to_checkpoint(ds, job / "result.ckpt.npz")
     encoding = {}
     for name, var in ds.data_vars.items():
         enc = {"zlib": True, "shuffle": True, "complevel": 4}
@@ -57,6 +60,20 @@ def save(job: Path, archive: Path = ARCHIVE) -> Path:
     ds.to_netcdf(tmp, engine="h5netcdf", encoding=encoding, unlimited_dims=["time"])
     tmp.replace(dest / "result.h5")
     return dest
+
+
+def _to_checkpoint(ds: xr.Dataset, checkpoint: Path) -> xr.Dataset:
+    """``ds`` without the frames after the checkpoint's time: a run stopped by a failure
+    writes its frames to the failure, its checkpoint stays at its last flush, and a resume
+    from there writes those frames again."""
+    if not checkpoint.exists():
+        return ds
+    with np.load(checkpoint) as z:
+        t = int(z["step"]) * float(OmegaConf.create(ds.attrs["config"]).solver.dt)
+    keep = ds.time.values <= t + 1e-9
+    if not keep.all():
+        print(f"{checkpoint.parent.name}: frames after the checkpoint's t = {t:g} s left out")
+    return ds.isel(time=keep)
 
 
 def restore(name: str, archive: Path = ARCHIVE, results: Path = RESULTS) -> Path:
