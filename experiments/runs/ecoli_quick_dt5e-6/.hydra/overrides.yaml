@@ -1,0 +1,5 @@
+- experiment=ecoli
+- resolution=quick
+- solver.dt=5e-6
+- output.progress=false
+- resume=true
