@@ -9,6 +9,7 @@ refuses, naming the keys, where they differ.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import shutil
@@ -43,9 +44,10 @@ def starting_point(
         )
     if config.branch_from is None:
         return None, {}
-    point = _branch(config.branch_from, output, config_yaml, scene)
+    point, their_dt = _branch(config.branch_from, output, config_yaml, scene, config.solver.dt)
     t = point.step * config.solver.dt
-    return point, {"branched_from": str(config.branch_from), "branched_at_s": t}
+    more = {"branched_from": str(config.branch_from), "branched_at_s": t}
+    return point, more | ({"branched_dt_s": their_dt} if their_dt != config.solver.dt else {})
 
 
 def _full(config_yaml: str) -> dict:
@@ -122,11 +124,16 @@ def _resume_point(output: str | Path, config_yaml: str) -> Checkpoint:
     return Checkpoint.load(ckpt)
 
 
-def _branch(source: str | Path, output: str | Path, config_yaml: str, scene) -> Checkpoint:
+def _branch(
+    source: str | Path, output: str | Path, config_yaml: str, scene, dt: float
+) -> tuple[Checkpoint, float]:
     """Start ``output`` as a copy of the run ``source`` (a job directory or result file) up
-    to its checkpoint, and return that checkpoint.  The two runs must be the same but for
-    polymorph and motor schedules, and a schedule that differs must begin after the
-    checkpoint in both: then the copy is exactly what this run would have computed."""
+    to its checkpoint, and return that checkpoint, its step counted in this run's ``dt``
+    (s), and the source's dt.  The two runs must be the same but for polymorph and motor
+    schedules and the step: a schedule that differs must begin after the checkpoint in
+    both, and then the copy is exactly what this run would have computed at the source's
+    step.  A step that differs must divide the checkpoint's time: a run that blew up goes
+    on from its last checkpoint at a shorter step."""
     src = Path(source)
     if src.is_dir():
         src = src / Path(output).name
@@ -136,15 +143,23 @@ def _branch(source: str | Path, output: str | Path, config_yaml: str, scene) -> 
             f"branch_from={source}: no result with a checkpoint there ({src} and {ckpt})"
         )
     stored = _stored_config(src)
-    changed = _changes(stored, config_yaml, free=_SCHEDULES)
+    changed = _changes(stored, config_yaml, free=(*_SCHEDULES, "solver.dt"))
     if changed:
         raise ConfigError(
-            f"branch_from={source}: that run differs in more than its schedules ({changed}; "
-            "a branch may change only polymorph.* and motor.schedule, follow_polymorph)"
+            f"branch_from={source}: that run differs in more than its schedules and step "
+            f"({changed}; a branch may change only polymorph.*, motor.schedule, "
+            "motor.follow_polymorph and solver.dt)"
         )
     point = Checkpoint.load(ckpt)
     their_config = to_config(OmegaConf.create(stored))
-    t = point.step * their_config.solver.dt
+    their_dt = their_config.solver.dt
+    t = point.step * their_dt
+    step = round(t / dt)
+    if abs(step * dt - t) > 1e-9 * dt:
+        raise ConfigError(
+            f"branch_from={source}: solver.dt = {dt:g} s does not divide the time of its "
+            f"checkpoint, {t:g} s: take a step that does, such as {their_dt / 2:g} s"
+        )
     theirs = build_scene_from(their_config).flagella
     for i, (a, b) in enumerate(zip(theirs, scene.flagella, strict=True)):
         events = (_schedules(a), _schedules(b))
@@ -159,7 +174,7 @@ def _branch(source: str | Path, output: str | Path, config_yaml: str, scene) -> 
     shutil.copyfile(src, output)
     shutil.copyfile(ckpt, checkpoint_path(output))
     log.info("branched from %s at t = %g s", src, t)
-    return point
+    return dataclasses.replace(point, step=step), their_dt
 
 
 # the keys of what happens at set times: a branch may change them where they begin later

@@ -129,3 +129,26 @@ def test_step_convergence_runs_from_a_stored_state_without_its_job_directory():
     t0 = float(np.load(state)["t"])
     assert len(rows) == 2 and np.allclose(rows.t0_s, t0, rtol=1e-12)
     assert list(rows.dt_s) == [1e-5, 5e-6] and rows.tip_vs_finest_um.iloc[-1] == "0 0"
+
+
+def test_a_run_that_blows_up_says_how_to_go_on_from_its_checkpoint(tmp_path):
+    """A run that blows up past its first checkpoint prints the command that branches from
+    it at half the step into a job directory beside it; that command, run as printed,
+    goes on from the checkpoint to t_end."""
+    unstable = [*QUICK[:2], "solver.allow_unstable=true", QUICK[3], "solver.dt=6e-6"]
+    args = [*unstable, "t_end=1e-3", "output.every=1e-4", "output.flush_every=1"]
+    run = tmp_path / "run"
+    p = flagsim_cli(run.mkdir() or run, *args)
+    assert p.returncode == 3, p.stderr
+    said = (p.stdout + p.stderr).split("at half the step: flagsim ")
+    assert "checkpoint (t = 0.000102 s)" in said[0] and len(said) == 2
+    command = said[1].split()
+    assert "solver.dt=3e-06" in command and f"branch_from={run}" in command
+    go_on = subprocess.run(
+        [sys.executable, "-m", "flagsim", *command], capture_output=True, text=True, timeout=300
+    )
+    assert go_on.returncode == 0, go_on.stderr
+    with xr.open_dataset(tmp_path / "run_dt3e-06" / "result.h5", engine="h5netcdf") as ds:
+        assert float(ds.time[-1]) == pytest.approx(1e-3, abs=3e-6)  # t_end in whole steps
+        assert ds.attrs["branched_dt_s"] == 6e-6 and ds.attrs["dt_s"] == 3e-6
+        assert ds.attrs["branched_at_s"] == pytest.approx(1.02e-4)

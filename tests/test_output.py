@@ -392,7 +392,7 @@ def test_a_run_branched_from_another_ends_where_its_own_config_run_from_the_star
         ConfigError, match=r"flagellum 0's .* begins at 0\.0008 s, not after .* 0\.001 s"
     ):
         flagsim.simulate({**early, "branch_from": str(source)}, output=tmp_path / "x.h5")
-    with pytest.raises(ConfigError, match=r"more than its schedules \(motor\.rate = 100\.0 there"):
+    with pytest.raises(ConfigError, match=r"schedules and step \(motor\.rate = 100\.0 there"):
         flagsim.simulate(
             {**both, "motor": {"rate": 50.0}, "branch_from": str(source)}, output=tmp_path / "y.h5"
         )
@@ -400,6 +400,38 @@ def test_a_run_branched_from_another_ends_where_its_own_config_run_from_the_star
         flagsim.simulate({**both, "branch_from": str(source)})
     with pytest.raises(ConfigError, match="no result with a checkpoint"):
         flagsim.simulate({**both, "branch_from": str(tmp_path)}, output=tmp_path / "z.h5")
+
+
+def test_a_run_branched_at_a_shorter_step_goes_on_from_the_checkpoint_at_that_step(tmp_path):
+    """``branch_from`` with another ``solver.dt``: a run that blew up goes on from its last
+    checkpoint at a shorter step.  The frames up to the checkpoint are the source's, the
+    rest come at the output cadence from steps of the new dt, the result says both steps,
+    the branch resumes as itself, and it ends where the source continued at its own step
+    does to within the first-order step's error; a step that does not divide the
+    checkpoint's time is refused, naming solver.dt."""
+    cfg = {
+        **TINY,
+        "solver": {"integrator": "implicit", "dt": 2e-5},
+        "output": {"every": 2e-4, "flush_every": 1},
+        "t_end": 1.6e-3,
+    }
+    source = tmp_path / "source" / "result.h5"
+    early = flagsim.simulate({**cfg, "t_end": 1e-3}, output=source)
+    finer = {**cfg, "solver": {**cfg["solver"], "dt": 1e-5}, "branch_from": str(source.parent)}
+    out = tmp_path / "finer" / "result.h5"
+    branched = flagsim.simulate(finer, output=out)
+    np.testing.assert_allclose(branched.time.values, np.arange(9) * 2e-4, rtol=1e-12)
+    np.testing.assert_array_equal(branched.X.values[:6], early.X.values)
+    assert branched.attrs["dt_s"] == 1e-5 and branched.attrs["branched_dt_s"] == 2e-5
+    assert branched.attrs["branched_at_s"] == pytest.approx(1e-3)
+    whole = flagsim.simulate(cfg)  # the source, gone on at its own step
+    gap = np.abs(branched.X.values[-1] - whole.X.values[-1]).max()
+    assert 0 < gap < 1e-3  # um: another step after 1 ms, the same motion
+    resumed = flagsim.simulate({**finer, "resume": True, "t_end": 1.6e-3}, output=out)
+    np.testing.assert_array_equal(resumed.X.values, branched.X.values)
+    odd = {**finer, "solver": {**cfg["solver"], "dt": 3e-5}}
+    with pytest.raises(ConfigError, match=r"solver\.dt = 3e-05 s does not divide .* 0\.001 s"):
+        flagsim.simulate(odd, output=tmp_path / "odd" / "result.h5")
 
 
 ARCHIVED = sorted((Path(__file__).parents[1] / "experiments" / "runs").glob("*/result.ckpt.npz"))

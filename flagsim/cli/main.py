@@ -22,6 +22,7 @@ from flagsim.config import CONF_DIR
 from flagsim.config.build import ConfigError
 from flagsim.config.schema import register
 from flagsim.run import simulate
+from flagsim.simulation.checkpoint import Checkpoint, checkpoint_path
 from flagsim.simulation.guard import BlowupError
 
 log = logging.getLogger("flagsim")
@@ -43,11 +44,28 @@ def _app(cfg: DictConfig) -> None:
         log.error("%s", e)
         if isinstance(e, BlowupError):
             log.error("Partial result written to %s", out)
+            ckpt = checkpoint_path(out)
+            t = Checkpoint.load(ckpt).step * cfg.solver.dt if ckpt.exists() else 0.0
+            if t > 0:  # a checkpoint past the start: go on from it
+                command = go_on_command(hc.overrides.task, hc.runtime.output_dir, cfg.solver.dt)
+                log.error("Go on from its checkpoint (t = %g s) at half the step: %s", t, command)
         if hc.mode == RunMode.MULTIRUN:
             return  # one failed job must not stop the sweep; its result says complete = 0
         sys.exit(2 if isinstance(e, ConfigError) else 3)
     log.info("%d frames, t = %.4g s; wrote %s", ds.sizes["time"], float(ds.time[-1]), out)
     print(f"flagsim: wrote {out}")
+
+
+def go_on_command(overrides: list[str], run_dir: str, dt: float) -> str:
+    """The command that continues the run of ``overrides`` in ``run_dir``, blown up at the
+    step ``dt`` (s), from its last checkpoint at half that step, into a job directory of its
+    own beside it (restart.py: a branch may change solver.dt)."""
+    dropped = ("solver.dt", "resume", "branch_from", "output.overwrite")
+    kept = [o for o in overrides if o.split("=", 1)[0].lstrip("+~") not in dropped]
+    half = f"{dt / 2:g}"
+    into = f"{str(run_dir).rstrip('/')}_dt{half}"
+    return " ".join(["flagsim", *kept, f"solver.dt={half}", f"branch_from={run_dir}",
+                     f"hydra.run.dir={into}"])  # fmt: skip
 
 
 def main() -> None:

@@ -588,7 +588,7 @@ class Config:
     t_end: float = 0.01  # simulated time, s
     resume: bool = False  # continue an existing result from its checkpoint (same config)
     # start from the checkpoint of another run (its job directory or result file) that this
-    # one repeats up to there: only schedules that begin after it may differ
+    # one repeats up to there: only schedules that begin after it, and solver.dt, may differ
     # (docs/how-to/resume-and-branch.md)
     branch_from: str | None = None
 
