@@ -10,7 +10,6 @@ from scipy.spatial import cKDTree
 from flagsim.dynamics.body import (
     BodyState,
     advance_body,
-    advance_quaternion,
     body_flow,
     body_mobility,
     body_source,
@@ -19,12 +18,15 @@ from flagsim.dynamics.body import (
     induced_velocity,
     mount_frames,
     mount_motion,
-    quaternion_matrix,
-    quaternion_product,
-    rotation_quaternion,
     solve_free,
     surface_forces,
     surface_points,
+)
+from flagsim.kernels.rigid import (
+    advance_quaternion,
+    quaternion_matrix,
+    quaternion_product,
+    rotation_quaternion,
 )
 from flagsim.model.body import (
     Body,

@@ -15,13 +15,12 @@ from flagsim.config.build import PN, PN_NM, ConfigError, build_scene_from, to_co
 from flagsim.dynamics.body import (
     BodyState,
     body_mobility,
-    quaternion_matrix,
-    rotation_quaternion,
     solve_free,
 )
 from flagsim.dynamics.implicit import implicit_stepper
 from flagsim.dynamics.rhs import Model
 from flagsim.dynamics.steppers import euler, heun
+from flagsim.kernels.rigid import quaternion_matrix, rotation_quaternion
 from flagsim.model.scene import Scene, moved
 
 MU = 1.0e-6  # g/(um s), water

@@ -42,7 +42,6 @@ O(|eps^2 - blob^2| / d^2) at distance d, as for the tethered body's single blob.
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass, field
 
@@ -50,6 +49,12 @@ import numpy as np
 from scipy.linalg import cho_factor, cho_solve
 
 from flagsim.hydro import rs_velocities, rs_velocity
+from flagsim.kernels.rigid import (
+    add_rigid_motion,
+    advance_quaternion,
+    moment_sum,
+    quaternion_matrix,
+)
 from flagsim.kernels.stokes import dense_mobility
 from flagsim.model.body import Body, surface
 from flagsim.model.motor import align_z
@@ -68,82 +73,26 @@ class BodyState:
     velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))
     angular_velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
-    @functools.cached_property
+    @property
     def rotation(self) -> np.ndarray:
-        """The (3, 3) matrix of :attr:`quaternion`: lab vector = R @ body vector (a pose is
-        not changed in place: a step makes a new one)."""
-        return quaternion_matrix(self.quaternion)
-
-
-def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a x b over the last axis (length 3): np.cross's formula without its per-call cost,
-    which the few small vectors of a body's step would pay several times a step."""
-    a, b = np.asarray(a, float), np.asarray(b, float)
-    return np.stack(
-        [
-            a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
-            a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
-            a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0],
-        ],
-        axis=-1,
-    )
-
-
-# Quaternions (w, x, y, z); q and -q are the same rotation.
-
-
-def quaternion_matrix(q: np.ndarray) -> np.ndarray:
-    """Rotation matrix (3, 3) of the unit quaternion q."""
-    w, x, y, z = (float(c) for c in q)
-    n = math.sqrt(w * w + x * x + y * y + z * z)
-    w, x, y, z = w / n, x / n, y / n, z / n
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-        ]
-    )
-
-
-def rotation_quaternion(rotation_vector: np.ndarray) -> np.ndarray:
-    """Unit quaternion of a right-handed turn by |v| (rad) about v / |v|."""
-    x, y, z = (float(c) for c in rotation_vector)
-    angle = math.sqrt(x * x + y * y + z * z)
-    if angle == 0.0:
-        return np.array([1.0, 0.0, 0.0, 0.0])
-    s = math.sin(0.5 * angle) / angle
-    return np.array([math.cos(0.5 * angle), s * x, s * y, s * z])
-
-
-def quaternion_product(p: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """p q: the rotation q followed by p."""
-    pw, px, py, pz = (float(c) for c in p)
-    qw, qx, qy, qz = (float(c) for c in q)
-    return np.array(
-        [
-            pw * qw - px * qx - py * qy - pz * qz,
-            pw * qx + qw * px + (py * qz - pz * qy),
-            pw * qy + qw * py + (pz * qx - px * qz),
-            pw * qz + qw * pz + (px * qy - py * qx),
-        ]
-    )
-
-
-def advance_quaternion(q: np.ndarray, angular_velocity: np.ndarray, dt: float) -> np.ndarray:
-    """q after turning at the constant lab-frame ``angular_velocity`` (rad/s) for ``dt`` (s):
-    exact for a constant rate, renormalized so that round-off does not build up."""
-    out = quaternion_product(rotation_quaternion(np.asarray(angular_velocity) * dt), q)
-    return out / math.sqrt(float(out @ out))
+        """The (3, 3) matrix of :attr:`quaternion`: lab vector = R @ body vector, kept once
+        computed (a pose is not changed in place: a step makes a new one; kept by hand, as
+        functools.cached_property's lock costs more than the matrix)."""
+        R = self.__dict__.get("_rotation")
+        if R is None:
+            R = self.__dict__["_rotation"] = quaternion_matrix(np.asarray(self.quaternion, float))
+        return R
 
 
 def advance_body(state: BodyState, dt: float) -> BodyState:
-    """The pose after ``dt`` (s) at the state's velocity and angular velocity."""
+    """The pose after ``dt`` (s) at the state's velocity and angular velocity (shared with
+    the new pose: poses are not changed in place)."""
+    w = np.asarray(state.angular_velocity, float)
     return BodyState(
         center=state.center + dt * state.velocity,
-        quaternion=advance_quaternion(state.quaternion, state.angular_velocity, dt),
-        velocity=state.velocity.copy(),
-        angular_velocity=state.angular_velocity.copy(),
+        quaternion=advance_quaternion(np.asarray(state.quaternion, float), w, dt),
+        velocity=state.velocity,
+        angular_velocity=w,
     )
 
 
@@ -319,8 +268,8 @@ def gather_load(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Total force (3,) and torque (3,) about ``center`` of loads (n, 3) at points ``at``
     (n, 3): the motors' reactions moved onto the body with their moments."""
-    arms = np.asarray(at, float) - np.asarray(center, float)
-    return forces.sum(axis=0), (torques + cross(arms, forces)).sum(axis=0)
+    load = moment_sum(np.asarray(center, float), np.asarray(at, float), forces, torques)
+    return load[:3], load[3:]
 
 
 def mount_frames(body: Body, state: BodyState) -> tuple[np.ndarray, np.ndarray]:
@@ -341,6 +290,8 @@ def mount_motion(body: Body, state: BodyState, rates: np.ndarray) -> tuple[np.nd
     the motors turn at ``rates`` (M,) Hz relative to the body: the body's rigid motion plus
     2 pi rate about each mount's axis."""
     at, base = mount_frames(body, state)
-    v = state.velocity + cross(state.angular_velocity, at - state.center)
-    w = state.angular_velocity + 2.0 * math.pi * np.asarray(rates, float)[:, None] * base[:, 2]
-    return v, w
+    rigid = np.zeros((at.shape[0], 6))
+    add_rigid_motion(state.velocity, state.angular_velocity, state.center, at, 1.0, rigid)
+    return rigid[:, :3], rigid[:, 3:] + 2.0 * math.pi * np.asarray(rates, float)[:, None] * base[
+        :, 2
+    ]

@@ -518,6 +518,10 @@ class ClusterOperator:
         slow manifold in proportion to that angle, a sawtooth in the loads between
         refreshes (docs/accuracy.md).  So the contacts are taken apart from the rod's
         operator, by the Woodbury identity, in each node's frame of the factorization."""
+        D, ref = state.D, self._D_factored
+        if not (pairs.shape[0] or self._pairs.shape[0]):  # no contact term: the rods alone
+            x = self._lu.solve(corotate(D, ref, rhs, True).ravel())
+            return corotate(D, ref, x.reshape(-1, 6), False)
         nodes, dirs, k = self.contact_terms(model, state, pairs)
         new = self._basis.missing(nodes)
         grown = self._basis.size + new.size - self._basis_start
@@ -536,7 +540,6 @@ class ClusterOperator:
                 )
             if self._basis_start < 0:  # the first contacts after a refresh
                 self._basis_start = self._basis.size
-        D, ref = state.D, self._D_factored
         x = self._lu.solve(corotate(D, ref, rhs, True).ravel())
         # each term's directions in its nodes' frames of the factorization: R_k^T d
         turned = np.einsum("tpji,tpjk,tpk->tpi", ref[nodes], D[nodes], dirs)

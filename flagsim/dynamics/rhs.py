@@ -35,7 +35,6 @@ from flagsim.dynamics.body import (
     BodyState,
     advance_body,
     body_mobility,
-    cross,
     gather_load,
     solve_free,
     surface_forces,
@@ -46,6 +45,7 @@ from flagsim.kernels.contact import (
     boxes_within,
     close_pairs,
 )
+from flagsim.kernels.rigid import add_rigid_motion, moment_sum
 from flagsim.kernels.rod import energies, hold_motors, load_jacobian, loads
 from flagsim.kernels.stokes import rs_sums, rs_u_soa, rs_uw_soa
 from flagsim.model.motor import cell_body, drive_acceleration, line_drag
@@ -270,7 +270,7 @@ class Model:
         if self._bodied.size:
             k = self._bodied
             self.body_g[0] = self.g[k].sum(axis=0)
-            self.body_m[0] = (self.m[k] + cross(self.body_arms(X), self.g[k])).sum(axis=0)
+            self.body_m[0] = moment_sum(self.body_center, X[k], self.g[k], self.m[k])[3:]
             self.g[k] = 0.0
             self.m[k] = 0.0
         if self.mobility is not None:
@@ -494,9 +494,8 @@ class Model:
         _, base = self.mount_frames(body)
         dq[:, 3:] = turn[:, None] * base[:, 2]
         if body is not None and carried is not None and self.scene.body_free:
-            h, U, W = t1 - t0, carried[:3], carried[3:6]
-            dq[:, :3] = h * (U + cross(W, state.X[self._held] - body.center))
-            dq[:, 3:] += h * W
+            U, W, at = carried[:3], carried[3:6], state.X[self._held]
+            add_rigid_motion(U, W, body.center, at, t1 - t0, dq)
         return self._held, dq
 
     def initial_state(self) -> State:
