@@ -14,7 +14,7 @@
   stability    largest stable step per integrator against the estimate (--implicit:
                the implicit stepper's, per block size; --plot PNG)
   integrators  error against cost of Euler and Heun
-  swimmer      wall per simulated second of a free-swimming cell against the same
+  swimmer      CPU time per simulated second of a free-swimming cell against the same
                flagella held, tethered on a cell body, and on point motors
 
 Each prints a Markdown table of medians with the CPU it ran on.  ``--against REV`` times

@@ -1,4 +1,4 @@
-"""Wall per simulated second of a free-swimming cell against the same flagella tethered.
+"""CPU seconds per simulated second of a free-swimming cell against the same flagella tethered.
 
     python benchmarks/run.py swimmer                      # swimmer, quick resolution
     python benchmarks/run.py swimmer --experiment ecoli   # four flagella on a spherocylinder
@@ -7,19 +7,26 @@ Each scene is built from the experiment's config at the ``--resolution`` preset 
 by its integrator: "free" as configured, "held" with the body held fixed (body.free=false),
 "tethered" without a body, the motors where the body held them and their reactions on a
 tethered cell body of the same radius behind them (motor.body_radius), and "point" the
-paper's point motor.  Each runs ``--warm`` simulated seconds first (compiles, first
-factorizations), then ``--span`` timed, the four in turn ``--repeats`` times (medians):
-side by side, so that a machine's load weighs on all alike.  The body adds its surface's
+paper's point motor.  Each is built once and runs ``--warm`` simulated seconds (compiles,
+first factorizations); then the four take turns stepping on by ``--span``, ``--repeats``
+rounds, so that all pass through the same simulated times and a round's load weighs on
+its four alike: the medians of each scene's CPU time and of its ratio to the tethered
+scene's in the same round.  The body adds its surface's
 sums (u at its points from the nodes, (u, w) at the nodes from its points: for ecoli's 314
 points against 608 nodes at quick, each half the pairs of the nodes' own sums) and one
 product with its inverse mobility a step; the rest is the flagella's.  Like the flagsim command
 (flagsim/__init__.py), the benchmarks run with one BLAS thread unless the user sets one.
+With one Numba thread as well, the process's CPU time is its wall time on a quiet core; it
+is what is timed, because on a shared machine a neighbour that holds the core for a while
+adds to the wall time of whichever scene runs then (beside one long run, repeats of one
+scene ranged over 70 % in wall time and over 2 % in CPU time).
 """
 
 from __future__ import annotations
 
 import statistics
 import time
+from dataclasses import dataclass
 
 from flagsim.config import compose
 from flagsim.config.build import build_scene_from, to_config
@@ -45,23 +52,36 @@ def _variants(experiment: str, resolution: str) -> dict[str, list[str]]:
     }
 
 
-def wall_per_simulated_second(overrides: list[str], warm: float, span: float) -> float:
-    """Wall seconds per simulated second of the scene ``overrides`` compose."""
+@dataclass
+class _Scene:
+    """A scene stepping on: its model, stepper and state at ``step`` steps of ``dt`` (s)."""
+
+    model: Model
+    stepper: object
+    state: object
+    dt: float
+    step: int = 0
+
+
+def _started(overrides: list[str], warm: float) -> _Scene:
+    """The scene ``overrides`` compose, stepped ``warm`` simulated seconds."""
     config = to_config(compose(overrides))
     scene = build_scene_from(config)
-    dt = config.solver.dt
     model = Model(scene, config.solver.precision, "cpu")
-    stepper = stepper_from(config.solver, scene.eps, dt)
-    state, step = model.initial_state(), 0
-    for _ in range(round(warm / dt)):
-        state = stepper(model, state, step * dt, dt)
-        step += 1
-    t0 = time.perf_counter()
-    n = round(span / dt)
+    run = _Scene(model, stepper_from(config.solver, scene.eps, config.solver.dt), None, 0.0)
+    run.state, run.dt = model.initial_state(), config.solver.dt
+    cpu_per_simulated_second(run, warm)
+    return run
+
+
+def cpu_per_simulated_second(run: _Scene, span: float) -> float:
+    """CPU seconds per simulated second of stepping ``run`` on by ``span`` (s)."""
+    n = round(span / run.dt)
+    t0 = time.process_time()
     for _ in range(n):
-        state = stepper(model, state, step * dt, dt)
-        step += 1
-    return (time.perf_counter() - t0) / (n * dt)
+        run.state = run.stepper(run.model, run.state, run.step * run.dt, run.dt)
+        run.step += 1
+    return (time.process_time() - t0) / max(n * run.dt, 1e-300)
 
 
 def add_arguments(p) -> None:
@@ -79,17 +99,19 @@ def run(
     span: float = 2e-3,
     repeats: int = 3,
 ) -> list[dict]:
-    variants = _variants(experiment, resolution)
-    times: dict[str, list[float]] = {name: [] for name in variants}
+    runs = {name: _started(o, warm) for name, o in _variants(experiment, resolution).items()}
+    times: dict[str, list[float]] = {name: [] for name in runs}
+    ratios: dict[str, list[float]] = {name: [] for name in runs}
     for _ in range(repeats):
-        for name, overrides in variants.items():
-            times[name].append(wall_per_simulated_second(overrides, warm, span))
-    tethered = statistics.median(times["tethered"])
+        turn = {name: cpu_per_simulated_second(run, span) for name, run in runs.items()}
+        for name, cpu in turn.items():
+            times[name].append(cpu)
+            ratios[name].append(cpu / turn["tethered"])
     return [
         {
             "scene": f"{experiment} {name}",
-            "wall_s_per_sim_s": statistics.median(t),
-            "over_tethered": statistics.median(t) / tethered,
+            "cpu_s_per_sim_s": statistics.median(times[name]),
+            "over_tethered": statistics.median(ratios[name]),
         }
-        for name, t in times.items()
+        for name in runs
     ]
