@@ -96,6 +96,9 @@ def progress(run: Path) -> str:
     overrides = hydra.read_text().split("\n") if hydra.exists() else []
     kept = [o.removeprefix("- ") for o in overrides if o.startswith("- ")]
     kept = [o for o in kept if not o.startswith(("resume=", "hydra.run.dir="))]
+    # a branch's source, archived too, is restored beside it under its own name
+    kept = [f"branch_from=results/{Path(o.split('=', 1)[1]).name}" if o.startswith("branch_from=")
+            else o for o in kept]  # fmt: skip
     command = " ".join([*kept, f"hydra.run.dir=results/{run.name}", "resume=true"])
     return f"{run.name}: t = {t:.4g} s, {done}  (flagsim {command})"
 
