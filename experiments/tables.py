@@ -50,10 +50,8 @@ DOCS = [ROOT / "docs" / name for name in ("results.md", "swimming.md", "performa
 PRESETS = ("paper", "medium", "quick")
 NONE = "no archived run"
 REVERSAL_S, CCW_AGAIN_S = 0.7, 0.9  # Figs. 12-13: the cycle's first and last transitions
-ONE_FLAGELLUM = "fig9_paper_n1"
-ECOLI = (
-    "ecoli_quick"  # the peritrichous cell  # the denominator of Fig. 9's ratios, at either preset
-)
+ONE_FLAGELLUM = "fig9_paper_n1"  # the denominator of Fig. 9's ratios, at either preset
+ECOLI = "ecoli_quick_dt5e-6"  # the peritrichous cell
 
 # figure -> preset -> archived runs (directories or sweep tables) that hold it
 ARCHIVES = {
