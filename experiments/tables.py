@@ -51,7 +51,7 @@ PRESETS = ("paper", "medium", "quick")
 NONE = "no archived run"
 REVERSAL_S, CCW_AGAIN_S = 0.7, 0.9  # Figs. 12-13: the cycle's first and last transitions
 ONE_FLAGELLUM = "fig9_paper_n1"  # the denominator of Fig. 9's ratios, at either preset
-ECOLI = "ecoli_quick_dt5e-6"  # the peritrichous cell
+ECOLI = "ecoli_quick_tumble"  # the peritrichous cell
 
 # figure -> preset -> archived runs (directories or sweep tables) that hold it
 ARCHIVES = {
@@ -107,7 +107,13 @@ def command(name: str) -> str:
     args = [x.removeprefix("- ") for x in lines if x.startswith("- ")]
     args = [a for a in args if not a.startswith(("resume=", "hydra.run.dir="))]
     args.append(f"hydra.run.dir=results/{name}")
-    return "flagsim " + " ".join(shlex.quote(a) for a in args)
+    return "flagsim " + " ".join(shlex.quote(_restored(a)) for a in args)
+
+
+def _restored(arg: str) -> str:
+    """``arg`` with a branch's source where ``archive.py restore`` puts its archive."""
+    key, _, value = arg.partition("=")
+    return f"{key}=results/{Path(value).name}" if key == "branch_from" else arg
 
 
 def _value(v) -> str:

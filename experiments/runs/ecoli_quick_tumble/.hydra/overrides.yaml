@@ -1,0 +1,6 @@
+- experiment=ecoli
+- resolution=quick
+- solver.dt=2.5e-6
+- t_end=0.8
+- output.progress=false
+- branch_from=/work/runs/ecoli_quick_dt5e-6
