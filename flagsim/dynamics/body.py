@@ -292,6 +292,5 @@ def mount_motion(body: Body, state: BodyState, rates: np.ndarray) -> tuple[np.nd
     at, base = mount_frames(body, state)
     rigid = np.zeros((at.shape[0], 6))
     add_rigid_motion(state.velocity, state.angular_velocity, state.center, at, 1.0, rigid)
-    return rigid[:, :3], rigid[:, 3:] + 2.0 * math.pi * np.asarray(rates, float)[:, None] * base[
-        :, 2
-    ]
+    spin = 2.0 * math.pi * np.asarray(rates, float)[:, None] * base[:, 2]
+    return rigid[:, :3], rigid[:, 3:] + spin

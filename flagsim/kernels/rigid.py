@@ -1,8 +1,8 @@
 """A rigid body's small-vector algebra: quaternions, the load it gathers from points, the
 motion it gives them.
 
-A cell body's step does a few dozen of these on 3- and 4-vectors; compiled, each costs a
-call, where numpy's per-operation overhead made them a tenth of a swimmer's step.
+A cell body's step does a few dozen of these on 3- and 4-vectors; compiled, each costs one
+call, where numpy's overhead on such small arrays cost many times their arithmetic.
 Quaternions are (w, x, y, z), unit; q and -q are the same rotation.
 """
 
