@@ -34,8 +34,9 @@ from flagsim.config.solver import stepper_from
 from flagsim.dynamics.rhs import Model
 
 
-def _variants(experiment: str, resolution: str) -> dict[str, list[str]]:
+def _variants(experiment: str, resolution: str, dt: float | None = None) -> dict[str, list[str]]:
     base = [f"experiment={experiment}", f"resolution={resolution}"]
+    base += [] if dt is None else [f"solver.dt={dt}"]
     config = to_config(compose(base))
     radius = config.body.radius if config.body.shape == "sphere" else 0.5 * config.body.width
     scene = build_scene_from(config)
@@ -90,6 +91,7 @@ def add_arguments(p) -> None:
     p.add_argument("--warm", type=float, default=1e-3, help="simulated s before timing")
     p.add_argument("--span", type=float, default=2e-3, help="simulated s timed")
     p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--dt", type=float, default=None, help="solver.dt (s); default: the preset's")
 
 
 def run(
@@ -98,8 +100,10 @@ def run(
     warm: float = 1e-3,
     span: float = 2e-3,
     repeats: int = 3,
+    dt: float | None = None,
 ) -> list[dict]:
-    runs = {name: _started(o, warm) for name, o in _variants(experiment, resolution).items()}
+    variants = _variants(experiment, resolution, dt)
+    runs = {name: _started(o, warm) for name, o in variants.items()}
     times: dict[str, list[float]] = {name: [] for name in runs}
     ratios: dict[str, list[float]] = {name: [] for name in runs}
     for _ in range(repeats):
