@@ -440,8 +440,9 @@ ARCHIVED = sorted((Path(__file__).parents[1] / "experiments" / "runs").glob("*/r
 @pytest.mark.parametrize("ckpt", ARCHIVED, ids=[p.parent.name for p in ARCHIVED])
 def test_every_archived_checkpoint_loads_as_the_state_of_its_runs_last_frame(ckpt):
     """experiments/runs/*: each checkpoint is a Checkpoint of its run's scene at the run's
-    last frame, with the stepper's memory (resuming them repeats the run: the config is
-    compared first, docs/how-to/resume-and-branch.md)."""
+    last frame, with the implicit stepper's memory where it ran (resuming them repeats the
+    run: the config is compared first, docs/how-to/resume-and-branch.md; forward Euler
+    keeps none)."""
     from omegaconf import OmegaConf
 
     from flagsim.config.build import build_scene_from, to_config
@@ -455,4 +456,7 @@ def test_every_archived_checkpoint_loads_as_the_state_of_its_runs_last_frame(ckp
     assert point.X.shape == (scene.n_nodes, 3) and point.D.shape == (scene.n_nodes, 3, 3)
     assert point.P.shape == scene.tracers0.shape
     assert point.step * config.solver.dt == pytest.approx(t_last, abs=1e-9)
-    assert {"h", "accepted", "factorizations"} <= set(point.stepper)
+    if config.solver.integrator == "implicit":
+        assert {"h", "accepted", "factorizations"} <= set(point.stepper)
+    else:
+        assert not point.stepper

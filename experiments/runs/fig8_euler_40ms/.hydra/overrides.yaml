@@ -1,0 +1,8 @@
+- experiment=fig8
+- motor.body_radius=0
+- t_end=0.04
+- tracers.count=0
+- solver=euler
+- output.every=1e-3
+- output.progress=false
+- resume=true
