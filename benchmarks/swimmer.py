@@ -26,12 +26,13 @@ from __future__ import annotations
 
 import statistics
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from flagsim.config import compose
 from flagsim.config.build import build_scene_from, to_config
 from flagsim.config.solver import stepper_from
-from flagsim.dynamics.rhs import Model
+from flagsim.dynamics.rhs import Model, State
 
 
 def _variants(experiment: str, resolution: str, dt: float | None = None) -> dict[str, list[str]]:
@@ -58,8 +59,8 @@ class _Scene:
     """A scene stepping on: its model, stepper and state at ``step`` steps of ``dt`` (s)."""
 
     model: Model
-    stepper: object
-    state: object
+    stepper: Callable[[Model, State, float, float], State]
+    state: State
     dt: float
     step: int = 0
 
@@ -69,8 +70,8 @@ def _started(overrides: list[str], warm: float) -> _Scene:
     config = to_config(compose(overrides))
     scene = build_scene_from(config)
     model = Model(scene, config.solver.precision, "cpu")
-    run = _Scene(model, stepper_from(config.solver, scene.eps, config.solver.dt), None, 0.0)
-    run.state, run.dt = model.initial_state(), config.solver.dt
+    dt = config.solver.dt
+    run = _Scene(model, stepper_from(config.solver, scene.eps, dt), model.initial_state(), dt)
     cpu_per_simulated_second(run, warm)
     return run
 
@@ -82,7 +83,7 @@ def cpu_per_simulated_second(run: _Scene, span: float) -> float:
     for _ in range(n):
         run.state = run.stepper(run.model, run.state, run.step * run.dt, run.dt)
         run.step += 1
-    return (time.process_time() - t0) / max(n * run.dt, 1e-300)
+    return (time.process_time() - t0) / (n * run.dt) if n else 0.0
 
 
 def add_arguments(p) -> None:
