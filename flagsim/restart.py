@@ -73,6 +73,7 @@ def _comparable(config_yaml: str) -> dict:
     # do: a long run may raise it when it resumes
     solver.pop("merge", None)
     solver.pop("backend", None)  # the same sums on another device: a run may move
+    solver.pop("retries", None)  # how a failure is remedied, not how the run steps
     for key, integrators in _READ_ONLY_BY.items():
         if solver.get("integrator") not in integrators:
             solver.pop(key, None)  # a default that changed since cannot change the run
@@ -117,8 +118,9 @@ def _resume_point(output: str | Path, config_yaml: str) -> Checkpoint:
     if changed:
         raise ConfigError(
             f"cannot resume {output}: it was made with a different configuration ({changed}; "
-            "on resume only t_end, stop, output.flush_every and solver.merge may change, and "
-            "output.flux.radii be set where none were recorded): set those keys as they were, "
+            "on resume only t_end, stop, output.flush_every, solver.merge and solver.retries "
+            "may change, and output.flux.radii be set where none were recorded): set those "
+            "keys as they were, "
             "or start afresh"
         )
     return Checkpoint.load(ckpt)
@@ -152,7 +154,7 @@ def _branch(
         )
     point = Checkpoint.load(ckpt)
     their_config = to_config(OmegaConf.create(stored))
-    their_dt = their_config.solver.dt
+    their_dt = point.dt or their_config.solver.dt  # a run that went on at a shorter step
     t = point.step * their_dt
     step = round(t / dt)
     if abs(step * dt - t) > 1e-9 * dt:
@@ -174,7 +176,7 @@ def _branch(
     shutil.copyfile(src, output)
     shutil.copyfile(ckpt, checkpoint_path(output))
     log.info("branched from %s at t = %g s", src, t)
-    return dataclasses.replace(point, step=step), their_dt
+    return dataclasses.replace(point, step=step, dt=dt), their_dt
 
 
 # the keys of what happens at set times: a branch may change them where they begin later

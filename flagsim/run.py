@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import warnings
@@ -20,9 +21,9 @@ from flagsim.dynamics.body import BodyState
 from flagsim.dynamics.rhs import Model, State, cuda_available, resolve_backend, simulated_cuda
 from flagsim.dynamics.stability import euler_limit, step_limit
 from flagsim.restart import bundled_since, starting_point
-from flagsim.simulation.checkpoint import Checkpointer, checkpoint_path
+from flagsim.simulation.checkpoint import Checkpoint, Checkpointer, checkpoint_path
 from flagsim.simulation.diagnostics import FrameSpec, sample_every
-from flagsim.simulation.guard import BlowupGuard, check_interval
+from flagsim.simulation.guard import BlowupError, BlowupGuard, check_interval
 from flagsim.simulation.loop import Simulation, steps_between
 from flagsim.simulation.output import MemoryWriter, NetCDFWriter
 from flagsim.simulation.progress import Progress, ProgressLog, interactive
@@ -68,20 +69,65 @@ def simulate(
     frames are appended to that netCDF4/HDF5 file as the run goes (a run that stops early
     keeps every flushed frame), a checkpoint is kept beside it, and the dataset returned is
     read back from the file.  An existing ``output`` is continued from its checkpoint if the
-    config says ``resume: true``, replaced if ``output.overwrite: true``, else refused.
+    config says ``resume: true``, replaced if ``output.overwrite: true``, else refused.  An
+    implicit run into a file whose step fails goes back to its last checkpoint and on at
+    half the step, up to ``solver.retries`` times (:func:`retry_point`).
     """
     config = to_config(cfg)
     scene = build_scene_from(config)
-    dt = config.solver.dt
+    solver = config.solver
+    if solver.integrator != "adaptive":  # adaptive: dt is its longest substep, it finds the limit
+        check_time_step(solver.dt, scene, solver.allow_unstable, solver.integrator, solver.block)
+    attrs = run_attrs(config, scene, solver.dt)
+    point = None
+    if output is not None:
+        point, more = starting_point(config, output, attrs["config"], scene)
+        attrs |= more
+    elif config.branch_from is not None:
+        raise ConfigError(
+            f"branch_from={config.branch_from}: a branch goes on from that run's frames, "
+            "copied into its own result file: give simulate() an output"
+        )
+    chosen = backend(solver.backend)
+    attrs["backend"] = chosen
+    dt = point.dt if point is not None and point.dt is not None else solver.dt
+    while True:
+        sim, writer, checkpointer = simulation(config, scene, chosen, dt, point, output, attrs)
+        try:
+            sim.run()
+            break
+        except BlowupError as e:
+            retry = retry_point(config, output, dt, point, checkpointer)
+            if retry is None:
+                raise
+            point, dt = retry
+            t = point.step * dt
+            attrs |= retried(output, t, dt)
+            log.warning("%s; going back to t = %g s and on at half the step, %g s", e, t, dt)
+    if output is None:
+        return writer.dataset(attrs)
+    with xr.open_dataset(output, engine="h5netcdf") as ds:
+        return ds.load()
+
+
+def simulation(
+    config: Config,
+    scene,
+    chosen_backend: str,
+    dt: float,
+    point: Checkpoint | None,
+    output: str | Path | None,
+    attrs: dict,
+) -> tuple[Simulation, MemoryWriter | NetCDFWriter, Checkpointer | None]:
+    """The run of ``config`` at the step ``dt`` (s) from ``point`` (None: its start) with its
+    writer and, into ``output``, its checkpointer."""
     solver = config.solver
     first_step = dt
-    if solver.integrator == "adaptive":  # dt is its longest substep; it finds the limit itself
+    if solver.integrator == "adaptive":
         first_step = min(dt, euler_limit(scene)[0])
-    else:
-        check_time_step(dt, scene, solver.allow_unstable, solver.integrator, solver.block)
     every = steps_between(config.output.every, dt)
     stepper = stepper_from(solver, scene.eps, first_step)
-    model = Model(scene, solver.precision, backend(solver.backend))
+    model = Model(scene, solver.precision, chosen_backend)
     n_steps = round(config.t_end / dt)
     average = None
     if config.output.flux.average_every is not None:
@@ -95,16 +141,7 @@ def simulate(
         config.output.flux.radii,
         average,
     )
-    attrs = run_attrs(config, scene, dt) | {"backend": model.backend}
-    state, step0, point = model.initial_state(), 0, None
-    if output is not None:
-        point, more = starting_point(config, output, attrs["config"], scene)
-        attrs |= more
-    elif config.branch_from is not None:
-        raise ConfigError(
-            f"branch_from={config.branch_from}: a branch goes on from that run's frames, "
-            "copied into its own result file: give simulate() an output"
-        )
+    state, step0 = model.initial_state(), 0
     if point is not None:
         body = resumed_body(point, scene)
         step0, state = point.step, State(point.X, point.D, point.P, body, point.drive)
@@ -112,17 +149,19 @@ def simulate(
             stepper.recall(point.stepper)
         if spec.average is not None:
             spec.average.resume(point.frame, step0)
+    checkpointer = None
     if output is None:
         writer = MemoryWriter(every, spec)
     else:
         frame_memory = spec.average.memory if spec.average is not None else None
+        checkpointer = Checkpointer(checkpoint_path(output), frame_memory)
         writer = NetCDFWriter(
             output,
             every,
             spec,
             attrs,
             flush_every=config.output.flush_every,
-            after_flush=[Checkpointer(checkpoint_path(output), frame_memory)],
+            after_flush=[checkpointer],
             resume_from=None if point is None else step0 * dt,
         )
     callbacks = [BlowupGuard(check_interval(dt, every), config.solver.max_strain)]
@@ -139,11 +178,45 @@ def simulate(
     else:  # a line in the log at each batch written
         callbacks.append(ProgressLog(every * config.output.flush_every, n_steps * dt))
     sim = Simulation(model, stepper, dt, n_steps, state, step0=step0, callbacks=callbacks)
-    sim.run()
-    if output is None:
-        return writer.dataset(attrs)
+    return sim, writer, checkpointer
+
+
+def retry_point(
+    config: Config,
+    output: str | Path | None,
+    dt: float,
+    start: Checkpoint | None,
+    checkpointer: Checkpointer | None,
+) -> tuple[Checkpoint | None, float] | None:
+    """Where a run whose step ``dt`` (s) failed goes on: (the checkpoint it last wrote, or
+    ``start``, where it started from, None: t = 0; at half the step), with its step counted
+    in the new one; None where it stops: not implicit, no file to go back in, or
+    ``solver.retries`` spent (the steps halved so far count, a resumed run's included).
+
+    The implicit stepper's substeps are its step control's, its dt the user's trade of speed
+    for accuracy: a failure of the step control that no substep removes (a bundle's state
+    that accepted substeps drove into a corner) is mostly one a shorter step does not meet.
+    Forward Euler's and Heun's step is their stability limit's, which the user set."""
+    solver = config.solver
+    spent = round(math.log2(solver.dt / dt))
+    if solver.integrator != "implicit" or output is None or spent >= solver.retries:
+        return None
+    point = start
+    if checkpointer is not None and checkpointer.saved:
+        point = Checkpoint.load(checkpointer.path)
+    half = dt / 2
+    if point is None:
+        return None, half
+    return dataclasses.replace(point, step=2 * point.step, dt=half), half
+
+
+def retried(output: str | Path, t: float, dt: float) -> dict:
+    """The result attributes of a run going back to ``t`` (s) at the step ``dt`` (s):
+    every such time and step so far, in order (``output``'s, then this one)."""
     with xr.open_dataset(output, engine="h5netcdf") as ds:
-        return ds.load()
+        at = list(np.atleast_1d(ds.attrs.get("retried_at_s", [])))
+        steps = list(np.atleast_1d(ds.attrs.get("retried_dt_s", [])))
+    return {"retried_at_s": np.array([*at, t]), "retried_dt_s": np.array([*steps, dt])}
 
 
 def resumed_body(point, scene) -> BodyState | None:

@@ -434,6 +434,45 @@ def test_a_run_branched_at_a_shorter_step_goes_on_from_the_checkpoint_at_that_st
         flagsim.simulate(odd, output=tmp_path / "odd" / "result.h5")
 
 
+def test_an_implicit_run_whose_step_fails_goes_back_to_its_checkpoint_at_half_the_step(tmp_path):
+    """``solver.retries``: an implicit run whose step control finds no substep (here: none
+    may move a point by 0.02 eps, nor shorten below dt) goes back to its last checkpoint
+    and on at half the step, unaided.  It is the run that branching from that checkpoint
+    at half the step makes, frame for frame; the result records where and at what step it
+    went on; killed after that, it resumes as itself; with no retries left it stops."""
+    from flagsim.simulation.guard import BlowupError
+
+    # refreshes on every frame: a resumed implicit run factors where the uninterrupted one did
+    solver = {"integrator": "implicit", "dt": 1e-4, "merge": 4, "refresh": 2}
+    solver["implicit"] = {"max_halvings": 0, "max_move": 0.02}
+    cfg = {**TINY, "solver": solver, "output": {"every": 2e-4, "flush_every": 1}, "t_end": 2e-3}
+    out = tmp_path / "retried" / "result.h5"
+    retried = flagsim.simulate(cfg, output=out)
+    assert retried.attrs["complete"] == 1 and "stop_reason" not in retried.attrs
+    np.testing.assert_allclose(retried.attrs["retried_at_s"], [1e-3], rtol=1e-12)
+    np.testing.assert_allclose(retried.attrs["retried_dt_s"], [5e-5], rtol=1e-12)
+    np.testing.assert_allclose(retried.time.values, np.arange(11) * 2e-4, rtol=1e-12)
+    stopped = tmp_path / "stopped" / "result.h5"
+    once = {**cfg, "solver": {**solver, "retries": 0}}
+    with pytest.raises(BlowupError, match=r"failed at t = 0\.0011 s"):
+        flagsim.simulate(once, output=stopped)
+    half = {**cfg, "solver": {**solver, "dt": 5e-5}, "branch_from": str(stopped.parent)}
+    branched = flagsim.simulate(half, output=tmp_path / "branched" / "result.h5")
+    np.testing.assert_array_equal(retried.X.values, branched.X.values)
+    np.testing.assert_array_equal(retried.flux_mean.values, branched.flux_mean.values)
+    part = tmp_path / "part" / "result.h5"
+    flagsim.simulate({**cfg, "t_end": 1.4e-3}, output=part)  # killed at 1.4 ms
+    resumed = flagsim.simulate({**cfg, "resume": True}, output=part)
+    np.testing.assert_array_equal(resumed.X.values, retried.X.values)
+    assert resumed.attrs["retried_at_s"] == retried.attrs["retried_at_s"]  # one: a scalar
+    spent = {
+        **cfg,
+        "solver": {**solver, "retries": 1, "implicit": {"max_halvings": 0, "max_move": 0.01}},
+    }
+    with pytest.raises(BlowupError, match=r"substep of 5e-05 s"):  # 0.01 eps fails at both
+        flagsim.simulate(spent, output=tmp_path / "spent" / "result.h5")
+
+
 ARCHIVED = sorted((Path(__file__).parents[1] / "experiments" / "runs").glob("*/result.ckpt.npz"))
 
 

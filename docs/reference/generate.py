@@ -281,7 +281,7 @@ ATTRIBUTES = {
     "eps_um": "the blob eps, um",
     "ds_um": "the filament's point spacing, um",
     "hook_ds_um": "the hook's point spacing, um",
-    "dt_s": "the time step, s",
+    "dt_s": "the configured time step, s (a branch's own; see retried_dt_s)",
     "motor_convention": "the sign of a motor rate",
     "backend": "where the Stokes sums ran: cpu or cuda",
     "flux_sample_interval_s": "s between the samples of flux_mean (with flux_mean)",
@@ -303,6 +303,9 @@ ATTRIBUTES = {
     "stop_reason": "why the run stopped early: bundled, hook folded, blew up (absent: it did not)",
     "branched_from": "the run this one branched from (branch_from)",
     "branched_at_s": "the time of that run's checkpoint it started from, s",
+    "branched_dt_s": "that run's step, where the branch steps differently, s",
+    "retried_at_s": "the times of the checkpoints a failed run went back to (solver.retries), s",
+    "retried_dt_s": "the step it went on at from each of those times, s",
 }
 
 
@@ -329,7 +332,8 @@ def result_attributes() -> list[str]:
     stepper = make_stepper("implicit", 0.1, 1e-4, 5e-6)
     sim = types.SimpleNamespace(step=0, n_steps=1, t=0.0, stepper=stepper, stop_reason="x")
     names = [*run_attrs(config, scene, config.solver.dt), "backend", *spec.attrs()]
-    return [*dict.fromkeys(names + list(run_status(sim))), "branched_from", "branched_at_s"]
+    restarts = ["branched_from", "branched_at_s", "branched_dt_s", "retried_at_s", "retried_dt_s"]
+    return [*dict.fromkeys(names + list(run_status(sim))), *restarts]
 
 
 def output_page() -> str:

@@ -45,9 +45,11 @@ def _app(cfg: DictConfig) -> None:
         if isinstance(e, BlowupError):
             log.error("Partial result written to %s", out)
             ckpt = checkpoint_path(out)
-            t = Checkpoint.load(ckpt).step * cfg.solver.dt if ckpt.exists() else 0.0
+            point = Checkpoint.load(ckpt) if ckpt.exists() else None
+            dt = cfg.solver.dt if point is None or point.dt is None else point.dt
+            t = 0.0 if point is None else point.step * dt
             if t > 0:  # a checkpoint past the start: go on from it
-                command = go_on_command(hc.overrides.task, hc.runtime.output_dir, cfg.solver.dt)
+                command = go_on_command(hc.overrides.task, hc.runtime.output_dir, dt)
                 log.error("Go on from its checkpoint (t = %g s) at half the step: %s", t, command)
         if hc.mode == RunMode.MULTIRUN:
             return  # one failed job must not stop the sweep; its result says complete = 0

@@ -493,6 +493,11 @@ class SolverConfig:
     # logged and stored in the result's attributes)
     backend: str = "auto"
     max_strain: float = 1.0  # stop the run if a shear/stretch strain passes this (blow-up guard)
+    # implicit, into a result file: how many times a run whose step fails (its step control
+    # finds no substep, or the blow-up guard stops it) goes back to its last checkpoint (or
+    # its start) and on from there at half the step, recorded in the result (retried_at_s,
+    # retried_dt_s); 0: it stops there.  Other integrators stop: their step is the user's
+    retries: int = 2
     # dt above the estimated stability limit is refused; true runs it anyway, with a warning
     allow_unstable: bool = False
     operator: OperatorConfig = field(default_factory=OperatorConfig)  # implicit: what it solves
@@ -505,6 +510,8 @@ class SolverConfig:
                 f"solver.integrator: unknown {self.integrator!r}; known: {', '.join(INTEGRATORS)}"
             )
         out += positive("solver.tolerance", self.tolerance)
+        if not 0 <= self.retries <= 10:
+            out.append(f"solver.retries: {self.retries!r} is not a count from 0 to 10")
         out += solver_errors(self)  # the ranges the stepper's settings check
         if self.precision not in ("float64", "float32"):
             out.append(f"solver.precision: {self.precision!r} is not float64 or float32")

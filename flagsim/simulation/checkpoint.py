@@ -29,7 +29,9 @@ class Checkpoint:
     be recomputed (:meth:`~flagsim.simulation.diagnostics.FluxAverage.memory`); ``body``: a
     cell body's pose, the fields of :class:`~flagsim.dynamics.body.BodyState` by name
     (empty without a body); ``drive``: the constant-torque motors' angles and rates (M, 2)
-    (None without one)."""
+    (None without one); ``dt``: the step (s) that ``step`` counts, shorter than the configured
+    one where the run went back and on at a shorter step (``solver.retries``; None in
+    checkpoints written before a run could change its step: the configured one)."""
 
     step: int
     X: np.ndarray
@@ -39,6 +41,7 @@ class Checkpoint:
     frame: dict[str, np.ndarray] = field(default_factory=dict)
     body: dict[str, np.ndarray] = field(default_factory=dict)
     drive: np.ndarray | None = None
+    dt: float | None = None
 
     def save(self, path: str | Path) -> None:
         """Write to ``path`` atomically: a kill while writing leaves the previous one."""
@@ -48,6 +51,7 @@ class Checkpoint:
         kept = {f"frame_{k}": v for k, v in self.frame.items()}
         kept |= {f"body_{k}": v for k, v in self.body.items()}
         kept |= {} if self.drive is None else {"drive": self.drive}
+        kept |= {} if self.dt is None else {"dt": self.dt}
         np.savez(tmp, step=self.step, X=self.X, D=self.D, P=self.P, **stepper, **kept)
         tmp.replace(path)
 
@@ -64,30 +68,35 @@ class Checkpoint:
             frame = {k.removeprefix("frame_"): z[k] for k in z.files if k.startswith("frame_")}
             body = {k.removeprefix("body_"): z[k] for k in z.files if k.startswith("body_")}
             drive = z["drive"] if "drive" in z.files else None
-            return cls(int(z["step"]), z["X"], z["D"], z["P"], stepper, frame, body, drive)
+            dt = float(z["dt"]) if "dt" in z.files else None
+            return cls(int(z["step"]), z["X"], z["D"], z["P"], stepper, frame, body, drive, dt)
 
 
-def save_checkpoint(path: Path, sim, t_frame: float, frame: dict | None = None) -> None:
+def save_checkpoint(path: Path, sim, t_frame: float, frame: dict | None = None) -> bool:
     """Save the simulation's state as :class:`Checkpoint` at ``path`` if it is the frame's
     at ``t_frame`` (s), with the stepper's ``memory()`` and the frame's diagnostics'
-    ``frame``; else keep the checkpoint there."""
+    ``frame``, and say whether it did; else keep the checkpoint there."""
     if t_frame != sim.t:
-        return  # the state in hand is not the frame's
+        return False  # the state in hand is not the frame's
     memory = sim.stepper.memory() if hasattr(sim.stepper, "memory") else {}
     st = sim.state
     body = {} if st.body is None else dataclasses.asdict(st.body)
-    Checkpoint(sim.step, st.X, st.D, st.P, memory, frame or {}, body, st.drive).save(path)
+    point = Checkpoint(sim.step, st.X, st.D, st.P, memory, frame or {}, body, st.drive, sim.dt)
+    point.save(path)
+    return True
 
 
 class Checkpointer:
     """Saves a :class:`Checkpoint` at ``path`` after each batch the writer flushes (the
     writer calls it with the batch's last frame time), with ``frame_memory()``: what the
-    frame's diagnostics need (a flux average's sums)."""
+    frame's diagnostics need (a flux average's sums).  ``saved``: whether it has saved one
+    (a checkpoint already at ``path`` may be another run's, one this run replaces)."""
 
     def __init__(self, path: str | Path, frame_memory: Callable[[], dict] | None = None):
         self.path = Path(path)
         self.frame_memory = frame_memory
+        self.saved = False
 
     def __call__(self, sim, t_frame: float) -> None:
         frame = self.frame_memory() if self.frame_memory is not None else {}
-        save_checkpoint(self.path, sim, t_frame, frame)
+        self.saved = save_checkpoint(self.path, sim, t_frame, frame) or self.saved
