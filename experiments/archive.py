@@ -68,8 +68,9 @@ def _to_checkpoint(ds: xr.Dataset, checkpoint: Path) -> xr.Dataset:
     from there writes those frames again."""
     if not checkpoint.exists():
         return ds
-    with np.load(checkpoint) as z:
-        t = int(z["step"]) * float(OmegaConf.create(ds.attrs["config"]).solver.dt)
+    with np.load(checkpoint) as z:  # its own step where the run went on at a shorter one
+        dt = float(z["dt"]) if "dt" in z.files else None
+        t = int(z["step"]) * (dt or float(OmegaConf.create(ds.attrs["config"]).solver.dt))
     keep = ds.time.values <= t + 1e-9
     if not keep.all():
         print(f"{checkpoint.parent.name}: frames after the checkpoint's t = {t:g} s left out")

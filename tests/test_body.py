@@ -13,6 +13,10 @@ from flagsim.dynamics.body import (
     body_flow,
     body_mobility,
     body_source,
+    far_nodes,
+    far_source_points,
+    far_sources,
+    from_far_sources,
     gather_load,
     induced_flow,
     induced_velocity,
@@ -251,6 +255,36 @@ def test_translating_and_rotating_the_scene_moves_the_answer_with_it():
     assert np.allclose(f2, f @ Q.T, rtol=0, atol=1e-9 * np.abs(f).max())
 
 
+def test_far_sources_stand_for_the_surface_far_from_it_both_ways():
+    """body.far_sources: at points more than three narrowest radii from the ecoli body (314
+    surface points), the flow of its 100 equivalent sources is the surface's own, velocity
+    and angular velocity, within 1e-3 of the largest, for random surface forces on a tilted
+    body; and E^T of the velocity that forces and torques at those points make at the sources
+    is the velocity they make at the surface points.  A surface with fewer than twice as
+    many points as sources (the 1 um sphere's 113), or none asked for, has none."""
+    mob = body_mobility(Body(Spherocylinder(2.5, 0.9)), MU)
+    assert mob.n_points == 314 and mob.far.points.shape == (100, 3)
+    state = tilted()
+    rng = np.random.default_rng(3)
+    X = state.center + rng.uniform(-6.0, 6.0, size=(4000, 3))
+    far = far_nodes(mob, state, X)
+    inside = (X - state.center) @ state.rotation
+    distance = mob.body.shape.signed_distance(inside)
+    assert np.array_equal(far, distance > 3 * 0.45) and 300 < far.sum() < far.size
+    X = X[far][:300]
+    g = PN * rng.normal(size=(mob.n_points, 3))
+    u, w = induced_flow(X, [body_source(mob, state, g)], MU)
+    u_far, w_far = induced_flow(X, [far_sources(mob, state, g)], MU)
+    assert np.abs(u_far - u).max() < 1e-3 * np.abs(u).max()
+    assert np.abs(w_far - w).max() < 1e-3 * np.abs(w).max()
+    nodes = [(X, PN * rng.normal(size=X.shape), PN * rng.normal(size=X.shape), 0.105)]
+    direct = induced_velocity(surface_points(mob, state), nodes, MU)
+    via = from_far_sources(mob, state, induced_velocity(far_source_points(mob, state), nodes, MU))
+    assert np.abs(via - direct).max() < 1e-3 * np.abs(direct).max()
+    assert body_mobility(Body(Sphere(1.0)), MU).far is None
+    assert body_mobility(Body(Spherocylinder(2.5, 0.9), far_sources=0), MU).far is None
+
+
 def test_flow_around_a_moving_sphere_is_stokes(sphere):
     """Outside a translating sphere the flow is (1 + a^2/6 lap) of the Stokeslet of its
     force, outside a rotating one the rotlet of its torque, both exactly."""
@@ -384,6 +418,11 @@ BAD = [
         r"body\.mounts\[0\]\.axis must be a nonzero",
     ),
     ("no side motors", lambda: side_mounts(Sphere(1.0), 0), r"number of side motors"),
+    (
+        "a negative number of far sources",
+        lambda: Body(Sphere(1.0), far_sources=-5),
+        r"body\.far_sources must be a whole number",
+    ),
 ]
 
 

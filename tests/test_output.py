@@ -494,7 +494,8 @@ def test_every_archived_checkpoint_loads_as_the_state_of_its_runs_last_frame(ckp
     scene = build_scene_from(config)
     assert point.X.shape == (scene.n_nodes, 3) and point.D.shape == (scene.n_nodes, 3, 3)
     assert point.P.shape == scene.tracers0.shape
-    assert point.step * config.solver.dt == pytest.approx(t_last, abs=1e-9)
+    dt = point.dt or config.solver.dt  # a run that went back and on at a shorter step
+    assert point.step * dt == pytest.approx(t_last, abs=1e-9)
     if config.solver.integrator == "implicit":
         assert {"h", "accepted", "factorizations"} <= set(point.stepper)
     else:

@@ -308,6 +308,10 @@ class BodyConfig:
     free: bool = True  # true: it swims; false: held fixed (what holds it takes its load)
     # surface point spacing, um (null: the narrowest radius / 3, drags within 1.1 %)
     spacing: float | None = None
+    # equivalent sources that stand for the surface at nodes more than three narrowest radii
+    # from it (their flow within 2e-4 of the surface's own; flagsim.dynamics.body.far_field):
+    # used where the surface has at least twice as many points; 0: never
+    far_sources: int = 100
     center: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # at t = 0, um
     # at t = 0, the direction from the rear pole to the front (the body frame's +z): the
     # cell, its motors and flagella, turned from +z onto it by the smallest rotation
@@ -367,7 +371,7 @@ class BodyConfig:
 
     def model(self, mounts: tuple[Mount, ...] = ()) -> Body:
         """The body with ``mounts`` (body frame)."""
-        return Body(self.shape_model(), mounts, self.spacing)
+        return Body(self.shape_model(), mounts, self.spacing, far_sources=self.far_sources)
 
 
 @dataclass

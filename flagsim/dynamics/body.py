@@ -55,8 +55,8 @@ from flagsim.kernels.rigid import (
     moment_sum,
     quaternion_matrix,
 )
-from flagsim.kernels.stokes import dense_mobility
-from flagsim.model.body import Body, surface
+from flagsim.kernels.stokes import cross_mobility, dense_mobility
+from flagsim.model.body import Body, inflated, lattice, surface
 from flagsim.model.motor import align_z
 
 Source = tuple[np.ndarray, np.ndarray, np.ndarray | None, float]
@@ -119,10 +119,87 @@ class BodyMobility:
     resistance: np.ndarray
     mobility: np.ndarray
     inverse: np.ndarray
+    far: FarField | None = None
 
     @property
     def n_points(self) -> int:
         return self.points.shape[0]
+
+
+@dataclass(frozen=True, eq=False)
+class FarField:
+    """Equivalent sources for a body's surface where it is far: ``points`` (p, 3) um in the
+    body frame, on the body grown by a third of its narrowest radius; ``forces`` = E (3p,
+    3n), which takes the surface's forces (body frame, node-major) to theirs; ``distance``
+    (um): beyond it from the surface, at the flagella's nodes, their flow stands for the
+    surface's (:func:`far_field`)."""
+
+    points: np.ndarray
+    forces: np.ndarray
+    distance: float
+
+
+def far_field(body: Body, points: np.ndarray, mu: float, precision: str) -> FarField | None:
+    """``body.far_sources`` equivalent sources for its surface ``points`` (n, 3) um, body
+    frame (None where the surface has fewer than twice as many points).
+
+    The p sources sit on the body grown by r/3 (r its narrowest radius), and E is fitted,
+    by least squares, so that their Stokeslets (the body's blob) give the surface's flow on
+    3p check points on the body grown by 3 r: beyond that the flow of the surface is
+    smooth, and theirs stands for it (an exterior Stokes flow is set by its values on the
+    check surface).  On the ecoli cell at quick (314 points, 100 sources, 70 % of the
+    nodes far) their flow at the far nodes is within 6e-5 (velocity) and 2e-4 (angular
+    velocity) of the largest there, where the surface's own drags are good to 1 %; within
+    2e-3 at 2 r, and 6e-4 with 150 sources.  By the mobility's symmetry the same E carries
+    the reverse sum: the velocity the far nodes make at the surface points is E^T of theirs
+    at the sources, exact for Stokeslets of one blob and within O(eps^2 / d^2) for the
+    nodes' own at distance d, as for the surface's own sums with the nodes (the module
+    docstring).  tests/test_body.py checks both for any forces."""
+    p, n = body.far_sources, points.shape[0]
+    if p == 0 or n < 2 * p:
+        return None
+    r = body.shape.min_radius
+    sources = lattice(inflated(body.shape, r / 3.0), p).points
+    check = lattice(inflated(body.shape, FAR * r), 3 * p).points
+    of_sources = cross_mobility(check, sources, body.blob, mu, 3)
+    of_surface = cross_mobility(check, np.ascontiguousarray(points), body.blob, mu, 3)
+    E = np.linalg.lstsq(of_sources, of_surface, rcond=1e-10)[0]
+    return FarField(sources, np.ascontiguousarray(E, precision), FAR * r)
+
+
+#: Nodes this many narrowest radii from a body's surface are far (:func:`far_field`).
+FAR = 3.0
+
+
+def far_nodes(mob: BodyMobility, state: BodyState, X: np.ndarray) -> np.ndarray:
+    """Which of the points X (n, 3) um are far enough from the body that its equivalent
+    sources stand for its surface there (all False without them)."""
+    if mob.far is None:
+        return np.zeros(X.shape[0], dtype=bool)
+    inside = (X - state.center) @ state.rotation
+    return mob.body.shape.signed_distance(inside) > mob.far.distance
+
+
+def far_sources(mob: BodyMobility, state: BodyState, forces: np.ndarray) -> Source:
+    """The equivalent sources (positions, forces, None, blob) that stand for the surface
+    ``forces`` (n, 3) far from the body, lab frame."""
+    far, R = mob.far, state.rotation
+    g = far.forces @ (forces @ R).ravel().astype(far.forces.dtype)
+    at = state.center + far.points @ R.T
+    return at, g.reshape(-1, 3).astype(np.float64) @ R.T, None, mob.eps
+
+
+def far_source_points(mob: BodyMobility, state: BodyState) -> np.ndarray:
+    """The equivalent sources' positions (p, 3) um, lab frame."""
+    return state.center + mob.far.points @ state.rotation.T
+
+
+def from_far_sources(mob: BodyMobility, state: BodyState, u: np.ndarray) -> np.ndarray:
+    """The velocity (n, 3) um/s at the surface points of what makes the velocity ``u`` (p,
+    3) at the equivalent sources, from far (E^T, the reverse of :func:`far_sources`)."""
+    far, R = mob.far, state.rotation
+    ub = (np.asarray(u) @ R).ravel().astype(far.forces.dtype) @ far.forces
+    return ub.reshape(-1, 3).astype(np.float64) @ R.T
 
 
 def rigid_map(points: np.ndarray) -> np.ndarray:
@@ -164,6 +241,7 @@ def body_mobility(body: Body, mu: float, precision: str = "float64") -> BodyMobi
         resistance=resistance,
         mobility=np.linalg.inv(resistance),
         inverse=inverse,
+        far=far_field(body, s.points, mu, precision),
     )
 
 

@@ -35,6 +35,10 @@ from flagsim.dynamics.body import (
     BodyState,
     advance_body,
     body_mobility,
+    far_nodes,
+    far_source_points,
+    far_sources,
+    from_far_sources,
     gather_load,
     solve_free,
     surface_forces,
@@ -238,6 +242,7 @@ class Model:
             self.body_forces = np.zeros((n, 3))  # on the fluid at the surface (last solve)
             self.body_points = np.zeros((n, 3))  # where they act, um
             self.body_kinematics = np.zeros(6)  # U um/s, W rad/s of the last solve
+            self.far = np.zeros(scene.n_nodes, dtype=bool)  # nodes its far field serves
             self.reaction = (np.zeros((self._held.size, 3)), np.zeros((self._held.size, 3)))
 
     def polymorph_state(self) -> np.ndarray:
@@ -330,19 +335,48 @@ class Model:
         the motors' reactions and the external load (``body_forces``, ``body_kinematics``)."""
         sc, mob, pose = self.scene, self.mobility, state.body
         at = surface_points(mob, pose)
-        u_ext = np.empty((3, at.shape[0]), self._dtype)
-        nodes = (_soa(state.X, self._dtype), _soa(self.g, self._dtype), _soa(self.m, self._dtype))
-        rs_u_soa(_soa(at, self._dtype), *nodes, sc.eps, mob.mu, u_ext)
+        self.far = far_nodes(mob, pose, state.X)
+        u_ext = self._velocity_of_nodes(at, state.X, ~self.far)
+        if self.far.any():
+            u_far = self._velocity_of_nodes(far_source_points(mob, pose), state.X, self.far)
+            u_ext += from_far_sources(mob, pose, u_far)
         force, torque = gather_load(pose.center, state.X[self._held], *self.reaction)
         force = force + np.asarray(sc.body_force, float)
         torque = torque + np.asarray(sc.body_torque, float)
         if sc.body_free:
-            U, W, forces = solve_free(mob, pose, u_ext.T, force, torque)
+            U, W, forces = solve_free(mob, pose, u_ext, force, torque)
         else:
             U, W = np.zeros(3), np.zeros(3)
-            forces = surface_forces(mob, pose, u_ext.T, U, W)
+            forces = surface_forces(mob, pose, u_ext, U, W)
         self.body_points, self.body_forces = at, forces
         self.body_kinematics = np.concatenate([U, W])
+
+    def _velocity_of_nodes(self, at: np.ndarray, X: np.ndarray, which: np.ndarray) -> np.ndarray:
+        """Velocity (n, 3) um/s at the points ``at`` (n, 3) of the nodes ``which`` (a mask)
+        under their last loads, summed in the sums' precision."""
+        dtype, sc = self._dtype, self.scene
+        u = np.zeros((3, at.shape[0]), dtype)
+        if which.any():
+            nodes = (_soa(X[which], dtype), _soa(self.g[which], dtype), _soa(self.m[which], dtype))
+            rs_u_soa(_soa(at, dtype), *nodes, sc.eps, sc.fluid.viscosity, u)
+        return u.T.astype(np.float64)
+
+    def _surface_flow(self, state: State) -> np.ndarray:
+        """(u, w) (N, 6) at the nodes of the body's surface forces of the last solve: the
+        surface's own sums at the nodes near it, its equivalent sources' at the far ones
+        (:func:`flagsim.dynamics.body.far_field`), summed in the sums' precision."""
+        dtype, mob, X = self._dtype, self.mobility, state.X
+        out = np.zeros((X.shape[0], 6))
+        groups = [(~self.far, (self.body_points, self.body_forces, None, mob.eps))]
+        if self.far.any():
+            groups.append((self.far, far_sources(mob, state.body, self.body_forces)))
+        for which, (at, g, _, blob) in groups:
+            if which.any():
+                uw = np.empty((6, int(which.sum())), dtype)
+                source = (_soa(at, dtype), _soa(g, dtype), np.zeros((3, at.shape[0]), dtype))
+                rs_uw_soa(_soa(X[which], dtype), *source, blob, mob.mu, uw)
+                out[which] = uw.T
+        return out
 
     def load_parts(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         """The last :meth:`loads` (g, m) split by what applies them: "motor" (the motor
@@ -401,16 +435,21 @@ class Model:
         V = self._uw[:3].T + g * self._slip
         W = np.ascontiguousarray(self._uw[3:].T, np.float64)
         U = self._u_tracers.T.astype(np.float64) if state.P.shape[0] else state.P
+        if self.mobility is not None:
+            uw = self._surface_flow(state)
+            V = V + uw[:, :3]
+            W += uw[:, 3:]
         for k, (at, gs, ms, blob) in enumerate(self.sources(state.X)[1:]):
             # the tethered body's one blob: float64, N pairs; a free body's surface: in the
-            # sums' precision, N pairs per surface point
-            free = self.mobility is not None and not (k == 0 and self._bodied.size)
-            kind = dtype if free else np.float64
+            # sums' precision, N pairs per surface point (at the nodes: _surface_flow)
+            surface = self.mobility is not None and not (k == 0 and self._bodied.size)
+            kind = dtype if surface else np.float64
             body, mu = (_soa(at, kind), _soa(gs, kind), _soa(ms, kind)), sc.fluid.viscosity
-            uw = np.empty((6, sc.n_nodes), kind)
-            rs_uw_soa(_soa(state.X, kind), *body, blob, mu, uw)
-            V = V + uw[:3].T
-            W += uw[3:].T
+            if not surface:
+                uw = np.empty((6, sc.n_nodes), kind)
+                rs_uw_soa(_soa(state.X, kind), *body, blob, mu, uw)
+                V = V + uw[:3].T
+                W += uw[3:].T
             if state.P.shape[0]:
                 u = np.empty((3, state.P.shape[0]), kind)
                 rs_u_soa(_soa(state.P, kind), *body, blob, mu, u)

@@ -241,16 +241,21 @@ def pair_mobility(dx, dy, dz, eps, mu, out):  # pragma: no cover - compiled
         out[3 + i, i] = 0.0
 
 
-@nb.njit(cache=True, boundscheck=False, error_model="numpy")
-def dense_mobility(X, eps, mu, dofs=6):  # pragma: no cover - compiled
+def dense_mobility(X: np.ndarray, eps: float, mu: float, dofs: int = 6) -> np.ndarray:
     """(dofs N, dofs N) mobility of N blobs at X (N, 3), node-major, :func:`pair_mobility` per
     block (symmetric positive definite): dofs = 6, (u, w) of every node = M @ (g, m) of all;
     dofs = 3, u = M @ g of force-only blobs (the Stokeslet blocks)."""
-    n = X.shape[0]
-    M = np.empty((dofs * n, dofs * n))
+    return cross_mobility(X, X, eps, mu, dofs)
+
+
+@nb.njit(cache=True, boundscheck=False, error_model="numpy")
+def cross_mobility(T, S, eps, mu, dofs=6):  # pragma: no cover - compiled
+    """(dofs n_T, dofs n_S) mobility from blobs at S (n_S, 3) to targets T (n_T, 3),
+    node-major, :func:`pair_mobility` per block (the blob's eps is the sources')."""
+    M = np.empty((dofs * T.shape[0], dofs * S.shape[0]))
     P = np.empty((6, 6))
-    for i in range(n):
-        for k in range(n):
-            pair_mobility(X[i, 0] - X[k, 0], X[i, 1] - X[k, 1], X[i, 2] - X[k, 2], eps, mu, P)
+    for i in range(T.shape[0]):
+        for k in range(S.shape[0]):
+            pair_mobility(T[i, 0] - S[k, 0], T[i, 1] - S[k, 1], T[i, 2] - S[k, 2], eps, mu, P)
             M[dofs * i : dofs * i + dofs, dofs * k : dofs * k + dofs] = P[:dofs, :dofs]
     return M

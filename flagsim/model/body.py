@@ -253,16 +253,22 @@ class Body:
     ``spacing`` (um): the surface's point spacing, sqrt(area / points); None for the
     default, the narrowest radius / :data:`POINTS_PER_RADIUS`.  ``eps`` (um): the blob of
     its Stokeslets; None for :data:`EPS_OVER_SPACING` times the spacing (see the module
-    docstring for why).
+    docstring for why).  ``far_sources``: how many equivalent sources stand for the surface
+    where it is far from the flagella's nodes (:func:`flagsim.dynamics.body.far_field`; 0:
+    none, every node sums over every surface point).
     """
 
     shape: Sphere | Spherocylinder | Spheroid
     mounts: tuple[Mount, ...] = ()
     spacing: float | None = None
     eps: float | None = None
+    far_sources: int = 100
 
     def __post_init__(self):
         r = self.shape.min_radius
+        n = self.far_sources
+        if not (isinstance(n, numbers.Integral) and not isinstance(n, bool) and n >= 0):
+            raise ValueError(f"body.far_sources must be a whole number >= 0, got {n!r}")
         if self.spacing is not None:
             _positive("body.spacing", self.spacing)
             if self.spacing > COARSEST_SPACING * r:
@@ -400,10 +406,23 @@ def profile_area(shape: Shape, samples: int = _PROFILE_SAMPLES) -> tuple[np.ndar
 
 def surface(body: Body) -> Surface:
     """The equal-area golden-angle spiral of points over ``body`` at its spacing."""
-    t, area = profile_area(body.shape)
-    n = max(round(float(area[-1]) / body.point_spacing**2), 4)
+    area = profile_area(body.shape)[1][-1]
+    return lattice(body.shape, max(round(float(area) / body.point_spacing**2), 4))
+
+
+def lattice(shape: Shape, n: int) -> Surface:
+    """``n`` points in the equal-area golden-angle spiral over ``shape``."""
+    t, area = profile_area(shape)
     i = np.arange(n)
-    rho, z = body.shape.profile(np.interp((i + 0.5) / n * area[-1], area, t))
+    rho, z = shape.profile(np.interp((i + 0.5) / n * area[-1], area, t))
     phi = i * _GOLDEN_ANGLE
     points = np.stack([rho * np.cos(phi), rho * np.sin(phi), z], axis=1)
-    return Surface(points, np.full(n, area[-1] / n), body.shape.normal(points))
+    return Surface(points, np.full(n, area[-1] / n), shape.normal(points))
+
+
+def inflated(shape: Shape, d: float) -> Shape:
+    """``shape`` grown by ``d`` (um) on every side: a sphere's radius, an elongated body's
+    length and width by 2 d."""
+    if isinstance(shape, Sphere):
+        return Sphere(shape.radius + d)
+    return type(shape)(shape.length + 2.0 * d, shape.width + 2.0 * d)
