@@ -27,8 +27,13 @@ import numba as nb
 import numpy as np
 
 _JIT = dict(fastmath=True, boundscheck=False, error_model="numpy", cache=True)
-# Below this many source-target pairs a thread-pool launch costs more than it saves.
+# Below this many source-target pairs a thread-pool launch costs more than it saves; with
+# one thread (a sweep's jobs, the benchmarks) it only costs.
 PARALLEL_PAIRS = 40_000
+
+
+def _threaded(t, s) -> bool:
+    return t.shape[1] * s.shape[1] >= PARALLEL_PAIRS and nb.get_num_threads() > 1
 
 
 def uw_pair(dx, dy, dz, f, q, c):  # pragma: no cover - compiled
@@ -178,14 +183,14 @@ def rs_uw_soa(t, s, g, m, eps: float, mu: float, out) -> None:
     """u and w at targets t (3, n) from forces g, torques m at sources s (3, m) into out (6, n).
 
     All arrays float64, or all float32 (then the sums run in float32, ~2x the pairs/s)."""
-    big = t.shape[1] * s.shape[1] >= PARALLEL_PAIRS
-    (_uw_threaded if big else _uw_serial)(t, s, g, m, constants(eps, mu, out.dtype), out)
+    kernel = _uw_threaded if _threaded(t, s) else _uw_serial
+    kernel(t, s, g, m, constants(eps, mu, out.dtype), out)
 
 
 def rs_u_soa(t, s, g, m, eps: float, mu: float, out) -> None:
     """Velocity only at targets t (3, n) into out (3, n); precision as :func:`rs_uw_soa`."""
-    big = t.shape[1] * s.shape[1] >= PARALLEL_PAIRS
-    (_u_threaded if big else _u_serial)(t, s, g, m, constants(eps, mu, out.dtype), out)
+    kernel = _u_threaded if _threaded(t, s) else _u_serial
+    kernel(t, s, g, m, constants(eps, mu, out.dtype), out)
 
 
 def rs_sums(x, g, m, p, eps: float, mu: float, uw, u) -> None:
