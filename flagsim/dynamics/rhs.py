@@ -96,6 +96,11 @@ def _soa(a: np.ndarray, dtype) -> np.ndarray:
     return np.ascontiguousarray(a.T, dtype)
 
 
+def _soas(at: np.ndarray, g: np.ndarray, m: np.ndarray, dtype=np.float64) -> tuple:
+    """A source's positions, forces and torques (n, 3) each for the Stokes kernels."""
+    return _soa(at, dtype), _soa(g, dtype), _soa(m, dtype)
+
+
 class _Polymorph:
     """Intrinsic strain of one scheduled flagellum's segments as its kinks run (Fig. 3)."""
 
@@ -357,7 +362,7 @@ class Model:
         dtype, sc = self._dtype, self.scene
         u = np.zeros((3, at.shape[0]), dtype)
         if which.any():
-            nodes = (_soa(X[which], dtype), _soa(self.g[which], dtype), _soa(self.m[which], dtype))
+            nodes = _soas(X[which], self.g[which], self.m[which], dtype)
             rs_u_soa(_soa(at, dtype), *nodes, sc.eps, sc.fluid.viscosity, u)
         return u.T.astype(np.float64)
 
@@ -435,25 +440,22 @@ class Model:
         V = self._uw[:3].T + g * self._slip
         W = np.ascontiguousarray(self._uw[3:].T, np.float64)
         U = self._u_tracers.T.astype(np.float64) if state.P.shape[0] else state.P
-        if self.mobility is not None:
+        mu, extra = sc.fluid.viscosity, self.sources(state.X)[1:]
+        if self._bodied.size:  # the tethered body's one blob: float64, N pairs
+            at, gs, ms, blob = extra[0]
+            uw = np.empty((6, sc.n_nodes))
+            rs_uw_soa(_soa(state.X, np.float64), *_soas(at, gs, ms), blob, mu, uw)
+            V = V + uw[:3].T
+            W += uw[3:].T
+        if self.mobility is not None:  # a free body's surface, in the sums' precision
             uw = self._surface_flow(state)
             V = V + uw[:, :3]
             W += uw[:, 3:]
-        for k, (at, gs, ms, blob) in enumerate(self.sources(state.X)[1:]):
-            # the tethered body's one blob: float64, N pairs; a free body's surface: in the
-            # sums' precision, N pairs per surface point (at the nodes: _surface_flow)
-            surface = self.mobility is not None and not (k == 0 and self._bodied.size)
-            kind = dtype if surface else np.float64
-            body, mu = (_soa(at, kind), _soa(gs, kind), _soa(ms, kind)), sc.fluid.viscosity
-            if not surface:
-                uw = np.empty((6, sc.n_nodes), kind)
-                rs_uw_soa(_soa(state.X, kind), *body, blob, mu, uw)
-                V = V + uw[:3].T
-                W += uw[3:].T
-            if state.P.shape[0]:
-                u = np.empty((3, state.P.shape[0]), kind)
-                rs_u_soa(_soa(state.P, kind), *body, blob, mu, u)
-                U = U + u.T
+        for k, (at, gs, ms, blob) in enumerate(extra if state.P.shape[0] else []):
+            kind = np.float64 if k == 0 and self._bodied.size else dtype
+            u = np.empty((3, state.P.shape[0]), kind)
+            rs_u_soa(_soa(state.P, kind), *_soas(at, gs, ms, kind), blob, mu, u)
+            U = U + u.T
         if self.mobility is not None or self._driven.size:
             return Rates(V, W, U, self._carried_rates(state, t))
         return Rates(V, W, U)
