@@ -53,6 +53,7 @@ NONE = "no archived run"
 REVERSAL_S, CCW_AGAIN_S = 0.7, 0.9  # Figs. 12-13: the cycle's first and last transitions
 ONE_FLAGELLUM = "fig9_paper_n1"  # the denominator of Fig. 9's ratios, at either preset
 ECOLI = "ecoli_quick_tumble"  # the peritrichous cell
+RETRIED = ["ecoli_quick_retried"]  # runs that went back and on at a shorter step
 
 # figure -> preset -> archived runs (directories or sweep tables) that hold it
 ARCHIVES = {
@@ -865,6 +866,30 @@ def ecoli() -> str:
     return out
 
 
+FAILED = re.compile(
+    r"failed at t = (?P<failed>[\d.e+-]+) s .*going back to t = (?P<back>[\d.e+-]+) s"
+)
+
+
+def retries() -> str:
+    """Where each of :data:`RETRIED` failed (its log), went back to and on at what step (its
+    result's ``retried_at_s`` and ``retried_dt_s``), and how far it got."""
+    rows = []
+    for name in RETRIED:
+        ds = run(name)
+        log = FAILED.finditer((RUNS / name / "flagsim.log").read_text())
+        back = np.atleast_1d(ds.attrs["retried_at_s"])
+        steps = np.atleast_1d(ds.attrs["retried_dt_s"])
+        for m, t, dt in zip(log, back, steps, strict=True):
+            assert abs(float(m["back"]) - t) < 1e-9, (name, m["back"], t)
+            rows.append([f"`{name}`", m["failed"], f"{t:.4g}", f"{dt:g}"])
+        reached = "complete" if int(ds.attrs["complete"]) else "stopped"
+        rows.append([f"`{name}`", "–", "–", f"{reached} at t = {float(ds.time[-1]):.4g} s"])
+    return _table(
+        ["archive", "step failed at (s)", "went back to (s)", "on at a step of (s)"], rows
+    )
+
+
 TABLES = {
     **{f"{f}_runs": functools.partial(runs_table, f) for f in ARCHIVES},
     "fig8": fig8,
@@ -879,6 +904,7 @@ TABLES = {
     "pace": pace,
     "swimmer": swimmer,
     "ecoli": ecoli,
+    "retries": retries,
 }
 MARKED = re.compile(r"(<!-- tables.py (?P<name>\w+) -->\n)(?P<body>.*?)(<!-- /tables.py -->)", re.S)
 

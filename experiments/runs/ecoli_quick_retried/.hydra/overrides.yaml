@@ -1,0 +1,5 @@
+- experiment=ecoli
+- resolution=quick
+- resume=true
+- t_end=0.8
+- body.spacing=0.15
