@@ -722,7 +722,8 @@ def test_a_checkpoint_keeps_the_shortened_substep_so_a_resume_repeats_the_run(tm
         state = whole(model, state, i * dt, dt)
     assert whole.h < dt
     path = tmp_path / "r.ckpt.npz"
-    save_checkpoint(path, SimpleNamespace(t=50 * dt, step=50, state=state, stepper=whole), 50 * dt)
+    sim = SimpleNamespace(t=50 * dt, step=50, dt=dt, state=state, stepper=whole)
+    save_checkpoint(path, sim, 50 * dt)
     step, X, D, P, memory = load_checkpoint(path)
     resumed = implicit_stepper(max_turn=1e-3)
     resumed.recall(memory)
