@@ -2,6 +2,10 @@
 
     python benchmarks/run.py swimmer                      # swimmer, quick resolution
     python benchmarks/run.py swimmer --experiment ecoli   # four flagella on a spherocylinder
+    python benchmarks/run.py swimmer --experiment ecoli --free body.far_sources=100  # one more
+
+``--set KEY=VALUE`` changes every scene's config; ``--free KEY=VALUE`` adds a free scene
+with that change, beside the others (what a body option costs or saves, side by side).
 
 Each scene is built from the experiment's config at the ``--resolution`` preset and stepped
 by its integrator: "free" as configured, "held" with the body held fixed (body.free=false),
@@ -35,8 +39,10 @@ from flagsim.config.solver import stepper_from
 from flagsim.dynamics.rhs import Model, State
 
 
-def _variants(experiment: str, resolution: str, dt: float | None = None) -> dict[str, list[str]]:
-    base = [f"experiment={experiment}", f"resolution={resolution}"]
+def _variants(
+    experiment: str, resolution: str, dt: float | None = None, settings: tuple[str, ...] = ()
+) -> dict[str, list[str]]:
+    base = [f"experiment={experiment}", f"resolution={resolution}", *settings]
     base += [] if dt is None else [f"solver.dt={dt}"]
     config = to_config(compose(base))
     radius = config.body.radius if config.body.shape == "sphere" else 0.5 * config.body.width
@@ -93,6 +99,22 @@ def add_arguments(p) -> None:
     p.add_argument("--span", type=float, default=2e-3, help="simulated s timed")
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--dt", type=float, default=None, help="solver.dt (s); default: the preset's")
+    p.add_argument(
+        "--set",
+        dest="settings",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="a config override for every scene (body.spacing=0.075)",
+    )
+    p.add_argument(
+        "--free",
+        dest="free_too",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="one more free scene with this override (body.far_sources=100)",
+    )
 
 
 def run(
@@ -102,8 +124,11 @@ def run(
     span: float = 2e-3,
     repeats: int = 3,
     dt: float | None = None,
+    settings: tuple[str, ...] = (),
+    free_too: tuple[str, ...] = (),
 ) -> list[dict]:
-    variants = _variants(experiment, resolution, dt)
+    variants = _variants(experiment, resolution, dt, tuple(settings))
+    variants |= {f"free {o}": [*variants["free"], o] for o in free_too}
     runs = {name: _started(o, warm) for name, o in variants.items()}
     times: dict[str, list[float]] = {name: [] for name in runs}
     ratios: dict[str, list[float]] = {name: [] for name in runs}

@@ -27,8 +27,6 @@ import numpy as np
 import xarray as xr
 from omegaconf import OmegaConf
 
-from flagsim.restart import ran_without
-
 ROOT = Path(__file__).resolve().parent
 ARCHIVE = ROOT / "runs"
 RESULTS = ROOT.parent / "results"
@@ -95,7 +93,6 @@ def progress(run: Path) -> str:
     with xr.open_dataset(run / "result.h5", engine="h5netcdf") as ds:
         t = float(ds.time[-1]) if ds.sizes.get("time") else 0.0
         done = "complete" if int(ds.attrs.get("complete", 0)) else "to resume"
-        stored = ds.attrs["config"]
     hydra = run / ".hydra" / "overrides.yaml"
     overrides = hydra.read_text().split("\n") if hydra.exists() else []
     kept = [o.removeprefix("- ") for o in overrides if o.startswith("- ")]
@@ -103,7 +100,6 @@ def progress(run: Path) -> str:
     # a branch's source, archived too, is restored beside it under its own name
     kept = [f"branch_from=results/{Path(o.split('=', 1)[1]).name}" if o.startswith("branch_from=")
             else o for o in kept]  # fmt: skip
-    kept += ran_without(stored)  # what it ran with for keys added since
     command = " ".join([*kept, f"hydra.run.dir=results/{run.name}", "resume=true"])
     return f"{run.name}: t = {t:.4g} s, {done}  (flagsim {command})"
 

@@ -41,7 +41,6 @@ from flagsim.analysis.metrics import (
     tips_to,
     window,
 )
-from flagsim.restart import ran_without
 
 ROOT = Path(__file__).resolve().parents[1]
 RUNS = ROOT / "experiments" / "runs"
@@ -108,7 +107,6 @@ def command(name: str) -> str:
     lines = (RUNS / name / ".hydra" / "overrides.yaml").read_text().splitlines()
     args = [x.removeprefix("- ") for x in lines if x.startswith("- ")]
     args = [a for a in args if not a.startswith(("resume=", "hydra.run.dir="))]
-    args += ran_without(run(name).attrs["config"])  # what it ran with for keys added since
     args.append(f"hydra.run.dir=results/{name}")
     return "flagsim " + " ".join(shlex.quote(_restored(a)) for a in args)
 

@@ -51,29 +51,9 @@ def starting_point(
 
 
 def _full(config_yaml: str) -> dict:
-    """A stored config completed with the defaults of keys added since it was written, or,
-    for the keys of :data:`RAN_WITHOUT`, with what a run that had no such key did."""
-    written = OmegaConf.create(config_yaml)
-    stored = OmegaConf.merge(OmegaConf.structured(Config), written)
-    for key, value in RAN_WITHOUT.items():
-        if OmegaConf.select(written, key) is None:
-            OmegaConf.update(stored, key, value)
+    """A stored config completed with the defaults of keys added since it was written."""
+    stored = OmegaConf.merge(OmegaConf.structured(Config), OmegaConf.create(config_yaml))
     return OmegaConf.to_container(stored)
-
-
-# keys whose default changes a run with a cell body, against what a run without them did:
-# a stored config without one ran so, and a run resumed from it at the default is refused,
-# naming the key
-RAN_WITHOUT = {"body.far_sources": 0}
-
-
-def ran_without(config_yaml: str) -> list[str]:
-    """The overrides (key=value) that repeat what the run of a stored config did for the
-    keys of :data:`RAN_WITHOUT` it holds no value for (none without a cell body)."""
-    written = OmegaConf.create(config_yaml)
-    if OmegaConf.select(written, "body.shape", default="none") == "none":
-        return []
-    return [f"{k}={v}" for k, v in RAN_WITHOUT.items() if OmegaConf.select(written, k) is None]
 
 
 def _comparable(config_yaml: str) -> dict:
@@ -87,8 +67,6 @@ def _comparable(config_yaml: str) -> dict:
     c.get("output", {}).pop("flush_every", None)
     c.get("output", {}).get("flux", {}).pop("radii", None)  # checked by _resume_point
     c.get("output", {}).get("flux", {}).pop("average_every", None)  # a measurement's cadence
-    if c.get("body", {}).get("shape") == "none":
-        c["body"].pop("far_sources", None)  # no body, no surface for them to stand for
     solver = c.get("solver", {})
     # the cap on the implicit clusters' growth decides only how a substep in trouble is
     # remedied (more implicit or a shorter substep), as the stepper's other internal limits

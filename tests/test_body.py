@@ -262,7 +262,7 @@ def test_far_sources_stand_for_the_surface_far_from_it_both_ways():
     body; and E^T of the velocity that forces and torques at those points make at the sources
     is the velocity they make at the surface points.  A surface with fewer than twice as
     many points as sources (the 1 um sphere's 113), or none asked for, has none."""
-    mob = body_mobility(Body(Spherocylinder(2.5, 0.9)), MU)
+    mob = body_mobility(Body(Spherocylinder(2.5, 0.9), far_sources=100), MU)
     assert mob.n_points == 314 and mob.far.points.shape == (100, 3)
     state = tilted()
     rng = np.random.default_rng(3)
@@ -281,8 +281,8 @@ def test_far_sources_stand_for_the_surface_far_from_it_both_ways():
     direct = induced_velocity(surface_points(mob, state), nodes, MU)
     via = from_far_sources(mob, state, induced_velocity(far_source_points(mob, state), nodes, MU))
     assert np.abs(via - direct).max() < 1e-3 * np.abs(direct).max()
-    assert body_mobility(Body(Sphere(1.0)), MU).far is None
-    assert body_mobility(Body(Spherocylinder(2.5, 0.9), far_sources=0), MU).far is None
+    assert body_mobility(Body(Sphere(1.0), far_sources=100), MU).far is None
+    assert body_mobility(Body(Spherocylinder(2.5, 0.9)), MU).far is None  # none by default
 
 
 def test_flow_around_a_moving_sphere_is_stokes(sphere):

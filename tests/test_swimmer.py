@@ -209,27 +209,6 @@ def test_a_body_held_fixed_stays_and_agrees_with_the_tethered_body():
     assert np.linalg.norm(a.X[tip] - b.X[tip]) < 0.05  # um, on a 3 um flagellum
 
 
-def test_a_result_made_before_far_sources_resumes_only_without_them(tmp_path):
-    """A stored config without body.far_sources ran with none: resumed at the default it
-    would go on differently from how it ran, so it is refused, naming the key; with
-    body.far_sources=0 it resumes."""
-    import h5netcdf
-
-    from flagsim.config.build import ConfigError
-
-    cfg = {**COARSE, "t_end": 2e-4, "solver": {"integrator": "implicit", "dt": 2e-5}}
-    cfg["output"] = {"every": 1e-4, "flush_every": 1}
-    out = tmp_path / "result.h5"
-    flagsim.simulate(cfg, output=out)
-    with h5netcdf.File(out, "a") as f:  # as flagsim wrote it before the key
-        f.attrs["config"] = f.attrs["config"].replace("  far_sources: 100\n", "")
-    on = {**cfg, "t_end": 4e-4, "resume": True}
-    with pytest.raises(ConfigError, match=r"body\.far_sources = 0 there, 100 now"):
-        flagsim.simulate(on, output=out)
-    done = flagsim.simulate({**on, "body": {**cfg["body"], "far_sources": 0}}, output=out)
-    assert done.attrs["complete"] == 1
-
-
 def test_a_killed_swimmer_resumes_to_the_same_answer(tmp_path):
     """The checkpoint keeps the body's pose and its constant-torque motor's angle and rate:
     a run resumed from it repeats the whole run."""

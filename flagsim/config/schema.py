@@ -309,9 +309,10 @@ class BodyConfig:
     # surface point spacing, um (null: the narrowest radius / 3, drags within 1.1 %)
     spacing: float | None = None
     # equivalent sources that stand for the surface at nodes more than three narrowest radii
-    # from it (their flow within 2e-4 of the surface's own; flagsim.dynamics.body.far_field):
-    # used where the surface has at least twice as many points; 0: never
-    far_sources: int = 100
+    # from it (their flow within 2e-4 of the surface's own; flagsim.dynamics.body.far_field),
+    # where the surface has at least twice as many points; 0: none.  They pay only on a fine
+    # surface: on ecoli's 314 points 100 cost more than they save (docs/performance.md)
+    far_sources: int = 0
     center: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # at t = 0, um
     # at t = 0, the direction from the rear pole to the front (the body frame's +z): the
     # cell, its motors and flagella, turned from +z onto it by the smallest rotation

@@ -262,7 +262,7 @@ class Body:
     mounts: tuple[Mount, ...] = ()
     spacing: float | None = None
     eps: float | None = None
-    far_sources: int = 100
+    far_sources: int = 0
 
     def __post_init__(self):
         r = self.shape.min_radius
