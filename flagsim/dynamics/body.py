@@ -139,6 +139,10 @@ class FarField:
     distance: float
 
 
+#: Nodes this many narrowest radii from a body's surface are far (:func:`far_field`).
+FAR = 3.0
+
+
 def far_field(body: Body, points: np.ndarray, mu: float, precision: str) -> FarField | None:
     """``body.far_sources`` equivalent sources for its surface ``points`` (n, 3) um, body
     frame (None where the surface has fewer than twice as many points).
@@ -167,10 +171,6 @@ def far_field(body: Body, points: np.ndarray, mu: float, precision: str) -> FarF
     return FarField(sources, np.ascontiguousarray(E, precision), FAR * r)
 
 
-#: Nodes this many narrowest radii from a body's surface are far (:func:`far_field`).
-FAR = 3.0
-
-
 def far_nodes(mob: BodyMobility, state: BodyState, X: np.ndarray) -> np.ndarray:
     """Which of the points X (n, 3) um are far enough from the body that its equivalent
     sources stand for its surface there (all False without them)."""
@@ -185,8 +185,7 @@ def far_sources(mob: BodyMobility, state: BodyState, forces: np.ndarray) -> Sour
     ``forces`` (n, 3) far from the body, lab frame."""
     far, R = mob.far, state.rotation
     g = far.forces @ (forces @ R).ravel().astype(far.forces.dtype)
-    at = state.center + far.points @ R.T
-    return at, g.reshape(-1, 3).astype(np.float64) @ R.T, None, mob.eps
+    return far_source_points(mob, state), g.reshape(-1, 3).astype(np.float64) @ R.T, None, mob.eps
 
 
 def far_source_points(mob: BodyMobility, state: BodyState) -> np.ndarray:
