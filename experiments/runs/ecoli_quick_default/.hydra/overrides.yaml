@@ -1,0 +1,3 @@
+- experiment=ecoli
+- resolution=quick
+- output.progress=false
