@@ -309,7 +309,7 @@ class BodyConfig:
     # surface point spacing, um (null: the narrowest radius / 3, drags within 1.1 %)
     spacing: float | None = None
     # equivalent sources that stand for the surface at nodes more than three narrowest radii
-    # from it (their flow within 2e-4 of the surface's own; flagsim.dynamics.body.far_field),
+    # from it (their flow within 1e-3 of the surface's own; flagsim.dynamics.body.far_field),
     # where the surface has at least twice as many points; 0: none.  They pay only on a fine
     # surface: on ecoli's 314 points 100 cost more than they save (docs/performance.md)
     far_sources: int = 0

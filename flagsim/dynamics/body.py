@@ -151,10 +151,9 @@ def far_field(body: Body, points: np.ndarray, mu: float, precision: str) -> FarF
     by least squares, so that their Stokeslets (the body's blob) give the surface's flow on
     3p check points on the body grown by 3 r: beyond that the flow of the surface is
     smooth, and theirs stands for it (an exterior Stokes flow is set by its values on the
-    check surface).  On the ecoli cell at quick (314 points, 100 sources, 70 % of the
-    nodes far) their flow at the far nodes is within 6e-5 (velocity) and 2e-4 (angular
-    velocity) of the largest there, where the surface's own drags are good to 1 %; within
-    2e-3 at 2 r, and 6e-4 with 150 sources.  By the mobility's symmetry the same E carries
+    check surface).  For 100 sources on the ecoli body (314 points) their flow, velocity
+    and angular velocity, is within 1e-3 of the largest there for any surface forces,
+    where the surface's own drags are good to 1 %.  By the mobility's symmetry the same E carries
     the reverse sum: the velocity the far nodes make at the surface points is E^T of theirs
     at the sources, exact for Stokeslets of one blob and within O(eps^2 / d^2) for the
     nodes' own at distance d, as for the surface's own sums with the nodes (the module

@@ -96,6 +96,12 @@ def _soa(a: np.ndarray, dtype) -> np.ndarray:
     return np.ascontiguousarray(a.T, dtype)
 
 
+def _rows(which: np.ndarray) -> np.ndarray | slice:
+    """The rows a mask picks: all of them as a slice (a view, no copy: without far sources,
+    every step's case)."""
+    return slice(None) if which.all() else which
+
+
 def _soas(at: np.ndarray, g: np.ndarray, m: np.ndarray, dtype=np.float64) -> tuple:
     """A source's positions, forces and torques (n, 3) each for the Stokes kernels."""
     return _soa(at, dtype), _soa(g, dtype), _soa(m, dtype)
@@ -362,7 +368,8 @@ class Model:
         dtype, sc = self._dtype, self.scene
         u = np.zeros((3, at.shape[0]), dtype)
         if which.any():
-            nodes = _soas(X[which], self.g[which], self.m[which], dtype)
+            k = _rows(which)
+            nodes = _soas(X[k], self.g[k], self.m[k], dtype)
             rs_u_soa(_soa(at, dtype), *nodes, sc.eps, sc.fluid.viscosity, u)
         return u.T.astype(np.float64)
 
@@ -377,10 +384,11 @@ class Model:
             groups.append((self.far, far_sources(mob, state.body, self.body_forces)))
         for which, (at, g, _, blob) in groups:
             if which.any():
+                k = _rows(which)
                 uw = np.empty((6, int(which.sum())), dtype)
                 source = (_soa(at, dtype), _soa(g, dtype), np.zeros((3, at.shape[0]), dtype))
-                rs_uw_soa(_soa(X[which], dtype), *source, blob, mob.mu, uw)
-                out[which] = uw.T
+                rs_uw_soa(_soa(X[k], dtype), *source, blob, mob.mu, uw)
+                out[k] = uw.T
         return out
 
     def load_parts(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
