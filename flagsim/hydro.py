@@ -27,12 +27,12 @@ def _check(name: str, a: np.ndarray) -> np.ndarray:
 def _sources(sources, forces, torques):
     s = _check("sources", sources)
     g = _check("forces", forces)
-    m = np.zeros_like(s) if torques is None else _check("torques", torques)
+    m = s if torques is None else _check("torques", torques)
     if not (s.shape == g.shape == m.shape):
         raise ValueError(
             f"sources, forces and torques must share one shape, got {s.shape}, {g.shape}, {m.shape}"
         )
-    return soa(s), soa(g), soa(m)
+    return soa(s), soa(g), None if torques is None else soa(m)
 
 
 def rs_velocities(

@@ -67,6 +67,26 @@ def test_float32_sums_are_single_precision_and_accurate(cloud, monkeypatch, thre
         assert 1e-9 < error < 1e-5  # not float64 in disguise, and not worse than float32
 
 
+@pytest.mark.parametrize("threshold", [0, 10**12], ids=["parallel", "serial"])
+@pytest.mark.parametrize("dtype", [np.float64, np.float32])
+def test_sources_of_force_only_are_the_closed_forms_without_torques(
+    cloud, monkeypatch, threshold, dtype
+):
+    """torques None (a body's surface): the sums compiled without the torque terms are the
+    Stokeslet and its half curl alone, in either precision and either kernel."""
+    monkeypatch.setattr(stokes, "PARALLEL_PAIRS", threshold)
+    t, s, g, _ = (stokes.soa(a).astype(dtype) for a in cloud)
+    uw = np.empty((6, t.shape[1]), dtype)
+    u = np.empty((3, t.shape[1]), dtype)
+    stokes.rs_uw_soa(t, s, g, None, 0.3, MU, uw)
+    stokes.rs_u_soa(t, s, g, None, 0.3, MU, u)
+    ur, wr = reference_sums(cloud[0], cloud[1], cloud[2], np.zeros_like(cloud[3]), 0.3, MU)
+    tol = 1e-11 if dtype == np.float64 else 1e-5
+    for got, want in ((uw[:3].T, ur), (uw[3:].T, wr), (u.T, ur)):
+        assert np.abs(got - want).max() < tol * np.abs(want).max()
+    assert uw.dtype == u.dtype == dtype
+
+
 def test_w_is_half_curl_u_and_u_is_divergence_free(cloud):
     t, s, g, m = cloud
     eps, h = 0.4, 1e-4

@@ -310,8 +310,8 @@ class BodyConfig:
     spacing: float | None = None
     # equivalent sources that stand for the surface at nodes more than three narrowest radii
     # from it (their flow within 1e-3 of the surface's own; flagsim.dynamics.body.far_field),
-    # where the surface has at least twice as many points; 0: none.  They pay only on a fine
-    # surface: on ecoli's 314 points 100 cost more than they save (docs/performance.md)
+    # where the surface has at least twice as many points; 0: none.  On ecoli's 314 points and
+    # on 1256, 100 cost more than they save (docs/performance.md)
     far_sources: int = 0
     center: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # at t = 0, um
     # at t = 0, the direction from the rear pole to the front (the body frame's +z): the

@@ -16,10 +16,10 @@ map (U, W) -> U + W x r_i, the solution is (U, W) = (K^T M^-1 K)^-1 ((F, T) + K^
 g = M^-1 K (U, W) - y, y = M^-1 u_ext.  M and K are constant in the body frame, where
 M(R p) = R M(p) R^T: :func:`body_mobility` factors M (Cholesky) and forms M^-1 K, the 6 x 6
 resistance, its inverse and M^-1 itself once, so a step rotates u_ext, F and T into the
-body frame and costs one product with M^-1 (in the flow sums' precision: one pass over the
-matrix, where two triangular solves took two and ran at half the speed).  The balance sum g_i = F,
-sum r_i x g_i = T holds to round-off whatever the error of y, since K^T g = (K^T M^-1 K)
-(U, W) - K^T y by construction.
+body frame and costs one product with M^-1 (in the flow sums' precision, over its lower
+triangle: half a pass over the matrix, where two triangular solves took two).  The balance
+sum g_i = F, sum r_i x g_i = T holds to round-off whatever the error of y, since K^T g =
+(K^T M^-1 K) (U, W) - K^T y by construction.
 
 A free swimmer: the motors' reactions on their nodes, moved onto the body with their
 moments (:func:`gather_load`), are F and T.  Then the fluid receives sum g_i plus the
@@ -46,7 +46,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.linalg import cho_factor, cho_solve
+from scipy.linalg import cho_factor, cho_solve, get_blas_funcs
 
 from flagsim.hydro import rs_velocities, rs_velocity
 from flagsim.kernels.rigid import (
@@ -105,7 +105,7 @@ class BodyMobility:
     ``rigid`` = K (3n, 6) of :func:`rigid_map`; ``mk`` = M^-1 K (3n, 6); ``resistance`` =
     K^T M^-1 K (6, 6): (force, torque about the centre) of the rigid motion (U, W) in a
     fluid at rest; ``mobility`` its inverse, (U, W) of a (force, torque); ``inverse`` M^-1
-    (3n, 3n) in ``precision``'s dtype.
+    (3n, 3n) in ``precision``'s dtype, Fortran order (the step reads its lower triangle).
     """
 
     body: Body
@@ -224,7 +224,7 @@ def body_mobility(body: Body, mu: float, precision: str = "float64") -> BodyMobi
     factor = cho_factor(M, lower=True, overwrite_a=True)
     K = rigid_map(s.points)
     mk = cho_solve(factor, K)
-    inverse = cho_solve(factor, np.eye(K.shape[0])).astype(precision)
+    inverse = np.asfortranarray(cho_solve(factor, np.eye(K.shape[0])), precision)
     resistance = K.T @ mk
     resistance = 0.5 * (resistance + resistance.T)
     return BodyMobility(
@@ -258,8 +258,11 @@ def _to_body(R: np.ndarray, u_ext: np.ndarray | None, n: int) -> np.ndarray:
 
 
 def _solved(mob: BodyMobility, ub: np.ndarray) -> np.ndarray:
-    """y = M^-1 u_ext (3n,), body frame, float64."""
-    return (mob.inverse @ ub.astype(mob.inverse.dtype)).astype(np.float64)
+    """y = M^-1 u_ext (3n,), body frame, float64, by BLAS symv: it reads only the lower
+    triangle of the symmetric M^-1, half the memory of a general product (and of what the
+    product evicts from the cache the implicit solves read next)."""
+    symv = get_blas_funcs("symv", (mob.inverse,))
+    return symv(1.0, mob.inverse, ub.astype(mob.inverse.dtype), lower=1).astype(np.float64)
 
 
 def _forces(mob: BodyMobility, R: np.ndarray, y: np.ndarray, kin: np.ndarray) -> np.ndarray:

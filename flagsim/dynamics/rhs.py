@@ -102,9 +102,10 @@ def _rows(which: np.ndarray) -> np.ndarray | slice:
     return slice(None) if which.all() else which
 
 
-def _soas(at: np.ndarray, g: np.ndarray, m: np.ndarray, dtype=np.float64) -> tuple:
-    """A source's positions, forces and torques (n, 3) each for the Stokes kernels."""
-    return _soa(at, dtype), _soa(g, dtype), _soa(m, dtype)
+def _soas(at: np.ndarray, g: np.ndarray, m: np.ndarray | None, dtype=np.float64) -> tuple:
+    """A source's positions, forces and torques (n, 3) each (None: none) for the Stokes
+    kernels."""
+    return _soa(at, dtype), _soa(g, dtype), None if m is None else _soa(m, dtype)
 
 
 class _Polymorph:
@@ -321,7 +322,9 @@ class Model:
             table[self._bodied, 4:] = self.body_arms(X)
         return table
 
-    def sources(self, X: np.ndarray) -> list[tuple[np.ndarray, np.ndarray, np.ndarray, float]]:
+    def sources(
+        self, X: np.ndarray
+    ) -> list[tuple[np.ndarray, np.ndarray, np.ndarray | None, float]]:
         """Every regularized source of the last :meth:`loads`, as (positions (n, 3) um, forces,
         torques, blob um): the nodes' (blob eps) and, with a cell body, the body's (blob
         body_radius).  The flow anywhere is the sum of theirs."""
@@ -329,8 +332,7 @@ class Model:
         if self._bodied.size:
             out.append((self.body_center[None], self.body_g, self.body_m, self.body_radius))
         if self.mobility is not None:
-            no_torque = np.zeros_like(self.body_forces)
-            out.append((self.body_points, self.body_forces, no_torque, self.mobility.eps))
+            out.append((self.body_points, self.body_forces, None, self.mobility.eps))
         return out
 
     def state_loads(self, state: State, t: float) -> tuple[np.ndarray, np.ndarray]:
@@ -338,18 +340,19 @@ class Model:
         what :meth:`sources` then gives is the whole flow of the state."""
         g, m = self.loads(state.X, state.D, t)
         if self.mobility is not None:
-            self._solve_body(state)
+            self._solve_body(state, _soas(state.X, g, m, self._dtype))
         return g, m
 
-    def _solve_body(self, state: State) -> None:
-        """The body's surface forces and (U, W) in the flow of the nodes' last loads, under
-        the motors' reactions and the external load (``body_forces``, ``body_kinematics``)."""
+    def _solve_body(self, state: State, nodes: tuple) -> None:
+        """The body's surface forces and (U, W) in the flow of the nodes' last loads (``nodes``:
+        their positions, forces and torques, (3, N) each in the sums' precision), under the
+        motors' reactions and the external load (``body_forces``, ``body_kinematics``)."""
         sc, mob, pose = self.scene, self.mobility, state.body
         at = surface_points(mob, pose)
         self.far = far_nodes(mob, pose, state.X)
-        u_ext = self._velocity_of_nodes(at, state.X, ~self.far)
+        u_ext = self._velocity_of_nodes(at, nodes, ~self.far)
         if self.far.any():
-            u_far = self._velocity_of_nodes(far_source_points(mob, pose), state.X, self.far)
+            u_far = self._velocity_of_nodes(far_source_points(mob, pose), nodes, self.far)
             u_ext += from_far_sources(mob, pose, u_far)
         force, torque = gather_load(pose.center, state.X[self._held], *self.reaction)
         force = force + np.asarray(sc.body_force, float)
@@ -362,34 +365,31 @@ class Model:
         self.body_points, self.body_forces = at, forces
         self.body_kinematics = np.concatenate([U, W])
 
-    def _velocity_of_nodes(self, at: np.ndarray, X: np.ndarray, which: np.ndarray) -> np.ndarray:
-        """Velocity (n, 3) um/s at the points ``at`` (n, 3) of the nodes ``which`` (a mask)
-        under their last loads, summed in the sums' precision."""
+    def _velocity_of_nodes(self, at: np.ndarray, nodes: tuple, which: np.ndarray) -> np.ndarray:
+        """Velocity (n, 3) um/s at the points ``at`` (n, 3) of the nodes ``which`` (a mask) of
+        ``nodes`` (as :meth:`_solve_body`'s), summed in the sums' precision."""
         dtype, sc = self._dtype, self.scene
         u = np.zeros((3, at.shape[0]), dtype)
         if which.any():
             k = _rows(which)
-            nodes = _soas(X[k], self.g[k], self.m[k], dtype)
-            rs_u_soa(_soa(at, dtype), *nodes, sc.eps, sc.fluid.viscosity, u)
+            source = [a[:, k] for a in nodes]
+            rs_u_soa(_soa(at, dtype), *source, sc.eps, sc.fluid.viscosity, u)
         return u.T.astype(np.float64)
 
-    def _surface_flow(self, state: State) -> np.ndarray:
-        """(u, w) (N, 6) at the nodes of the body's surface forces of the last solve: the
-        surface's own sums at the nodes near it, its equivalent sources' at the far ones
-        (:func:`flagsim.dynamics.body.far_field`), summed in the sums' precision."""
-        dtype, mob, X = self._dtype, self.mobility, state.X
-        out = np.zeros((X.shape[0], 6))
+    def _add_surface_flow(self, state: State, x: np.ndarray, uw: np.ndarray) -> None:
+        """uw (6, N) += (u, w) at the nodes x (3, N) of the body's surface forces of the last
+        solve: the surface's own sums at the nodes near it, its equivalent sources' at the
+        far ones (:func:`flagsim.dynamics.body.far_field`), in the sums' precision."""
+        dtype, mob = self._dtype, self.mobility
         groups = [(~self.far, (self.body_points, self.body_forces, None, mob.eps))]
         if self.far.any():
             groups.append((self.far, far_sources(mob, state.body, self.body_forces)))
         for which, (at, g, _, blob) in groups:
             if which.any():
                 k = _rows(which)
-                uw = np.empty((6, int(which.sum())), dtype)
-                source = (_soa(at, dtype), _soa(g, dtype), np.zeros((3, at.shape[0]), dtype))
-                rs_uw_soa(_soa(X[k], dtype), *source, blob, mob.mu, uw)
-                out[k] = uw.T
-        return out
+                part = np.empty((6, int(which.sum())), dtype)
+                rs_uw_soa(x[:, k], _soa(at, dtype), _soa(g, dtype), None, blob, mob.mu, part)
+                uw[:, k] += part
 
     def load_parts(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         """The last :meth:`loads` (g, m) split by what applies them: "motor" (the motor
@@ -438,13 +438,16 @@ class Model:
         """f(y) at ``state`` and ``t`` (:class:`Rates`).  V and W of motor nodes are left as
         the fluid's: :meth:`constrain`, which every stepper calls after each update,
         overrides them."""
-        g, m = self.state_loads(state, t)
+        g, m = self.loads(state.X, state.D, t)
         sc = self.scene
         dtype = self._dtype
-        x = np.ascontiguousarray(state.X.T, dtype)
-        gt, mt = np.ascontiguousarray(g.T, dtype), np.ascontiguousarray(m.T, dtype)
-        p = np.ascontiguousarray(state.P.T, dtype)
+        x, gt, mt = _soas(state.X, g, m, dtype)
+        if self.mobility is not None:
+            self._solve_body(state, (x, gt, mt))
+        p = _soa(state.P, dtype)
         self._sums(x, gt, mt, p, sc.eps, sc.fluid.viscosity, self._uw, self._u_tracers)
+        if self.mobility is not None:  # a free body's surface, in the sums' precision
+            self._add_surface_flow(state, x, self._uw)
         V = self._uw[:3].T + g * self._slip
         W = np.ascontiguousarray(self._uw[3:].T, np.float64)
         U = self._u_tracers.T.astype(np.float64) if state.P.shape[0] else state.P
@@ -455,10 +458,6 @@ class Model:
             rs_uw_soa(_soa(state.X, np.float64), *_soas(at, gs, ms), blob, mu, uw)
             V = V + uw[:3].T
             W += uw[3:].T
-        if self.mobility is not None:  # a free body's surface, in the sums' precision
-            uw = self._surface_flow(state)
-            V = V + uw[:, :3]
-            W += uw[:, 3:]
         for k, (at, gs, ms, blob) in enumerate(extra if state.P.shape[0] else []):
             kind = np.float64 if k == 0 and self._bodied.size else dtype
             u = np.empty((3, state.P.shape[0]), kind)
