@@ -77,7 +77,7 @@ def test_a_sphere_under_a_force_sediments_and_under_a_torque_turns_at_stokes_rat
         {"body": {"shape": shape, "radius": a, "force": [0, 0, 1], "torque": [1, 0, 0]}}
     )
     mob = body_mobility(cfg.body.model(), MU)
-    pose = BodyState(np.array([0.4, -2.0, 1.0]), rotation_quaternion([0.3, 0.2, -0.5]))
+    pose = BodyState(np.array([0.4, -2.0, 1.0]), rotation_quaternion(np.array([0.3, 0.2, -0.5])))
     U, W, forces = solve_free(mob, pose, None, PN * np.array(cfg.body.force), np.zeros(3))
     stokes = PN / (6 * math.pi * MU * a)
     # the lattice's translation-rotation coupling, zero on the exact sphere: below the drag
@@ -258,7 +258,7 @@ def _swimming_dataset(speed: float, roll_hz: float, motor_hz: float):
     import xarray as xr
 
     t = np.linspace(0.0, 0.2, 201)
-    q = rotation_quaternion([0.0, -0.5 * math.pi, 0.0])  # body +z -> lab -x
+    q = rotation_quaternion(np.array([0.0, -0.5 * math.pi, 0.0]))  # body +z -> lab -x
     axis = quaternion_matrix(q) @ [0.0, 0.0, 1.0]
     wobble = 0.3 * np.stack([0 * t, np.sin(2 * np.pi * 25 * t), 0 * t], axis=1)
     center = np.outer(speed * t, axis) + wobble
@@ -342,7 +342,9 @@ def test_a_tumble_is_the_turn_between_the_runs_either_side():
     center = first + np.outer(10.0 * np.maximum(t - 0.1, 0.0), turned)
     # the body's axis along each run: +z, then turned 60 degrees about y
     quaternions = np.where(
-        (t > 0.1)[:, None], rotation_quaternion([0.0, math.pi / 3, 0.0]), [1.0, 0.0, 0.0, 0.0]
+        (t > 0.1)[:, None],
+        rotation_quaternion(np.array([0.0, math.pi / 3, 0.0])),
+        [1.0, 0.0, 0.0, 0.0],
     )
     ds = xr.Dataset(
         {
