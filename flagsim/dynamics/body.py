@@ -54,6 +54,8 @@ from flagsim.kernels.rigid import (
     advance_quaternion,
     moment_sum,
     quaternion_matrix,
+    rigid_solution,
+    to_body_frame,
 )
 from flagsim.kernels.stokes import cross_mobility, dense_mobility
 from flagsim.model.body import Body, inflated, lattice, surface
@@ -248,27 +250,52 @@ def surface_points(mob: BodyMobility, state: BodyState) -> np.ndarray:
     return state.center + mob.points @ state.rotation.T
 
 
-def _to_body(R: np.ndarray, u_ext: np.ndarray | None, n: int) -> np.ndarray:
+@dataclass(frozen=True)
+class SurfaceSolve:
+    """The body's rigid motion and surface forces of one solve (lab frame): ``velocity`` (3,)
+    um/s, ``angular_velocity`` (3,) rad/s, ``forces`` (n, 3) g um/s^2 on the fluid at its
+    points, and ``soa`` the same forces (3, n) in the flow sums' precision."""
+
+    velocity: np.ndarray
+    angular_velocity: np.ndarray
+    forces: np.ndarray
+    soa: np.ndarray
+
+
+def solve_surface(
+    mob: BodyMobility,
+    state: BodyState,
+    u: np.ndarray | None,
+    load: np.ndarray | None = None,
+    motion: np.ndarray | None = None,
+) -> SurfaceSolve:
+    """The body's surface forces in the flow ``u`` (3, n) um/s, lab frame, that every other
+    source makes at its points (None: at rest), and its motion: free under the external
+    ``load`` (6,), force g um/s^2 and torque g um^2/s^2 about its centre, lab frame; or, with
+    ``load`` None, moved at the prescribed ``motion`` (6,), (U um/s, W rad/s) (None: held
+    fixed).  One product with M^-1 (:func:`flagsim.kernels.rigid.rigid_solution`, the
+    module docstring)."""
+    R, n, dtype = state.rotation, mob.n_points, mob.inverse.dtype
+    ub = np.zeros(3 * n, dtype)
+    if u is not None:
+        to_body_frame(u, R, ub)
+    y = get_blas_funcs("symv", (mob.inverse,))(1.0, mob.inverse, ub, lower=1)
+    forces, soa = np.empty((n, 3)), np.empty((3, n), dtype)
+    free = load is not None
+    load = np.zeros(6) if load is None else np.asarray(load, float)
+    motion = np.zeros(6) if motion is None else np.asarray(motion, float)
+    kin = rigid_solution(mob.points, y, mob.mk, mob.mobility, R, load, motion, free, forces, soa)
+    return SurfaceSolve(kin[:3], kin[3:], forces, soa)
+
+
+def _lab_flow(u_ext: np.ndarray | None, n: int) -> np.ndarray | None:
+    """u_ext (n, 3) as solve_surface takes it, (3, n)."""
     if u_ext is None:
-        return np.zeros(3 * n)
+        return None
     u = np.asarray(u_ext, float)
     if u.shape != (n, 3):
         raise ValueError(f"u_ext must have shape ({n}, 3), one velocity a surface point")
-    return (u @ R).ravel()
-
-
-def _solved(mob: BodyMobility, ub: np.ndarray) -> np.ndarray:
-    """y = M^-1 u_ext (3n,), body frame, float64, by BLAS symv: it reads only the lower
-    triangle of the symmetric M^-1, half the memory of a general product (and of what the
-    product evicts from the cache the implicit solves read next)."""
-    symv = get_blas_funcs("symv", (mob.inverse,))
-    return symv(1.0, mob.inverse, ub.astype(mob.inverse.dtype), lower=1).astype(np.float64)
-
-
-def _forces(mob: BodyMobility, R: np.ndarray, y: np.ndarray, kin: np.ndarray) -> np.ndarray:
-    """Lab-frame surface forces (n, 3) from body-frame y = M^-1 u_ext and (U, W)."""
-    gb = mob.mk @ kin - y
-    return gb.reshape(-1, 3) @ R.T
+    return np.ascontiguousarray(u.T)
 
 
 def surface_forces(
@@ -283,9 +310,8 @@ def surface_forces(
     ``u_ext`` (n, 3) um/s of the other sources at the surface points (None: at rest): a
     body held fixed (both zero), or one moved as prescribed.  What holds it takes up the
     difference between their sum and the external load."""
-    R = state.rotation
-    kin = np.concatenate([np.asarray(velocity, float) @ R, np.asarray(angular_velocity) @ R])
-    return _forces(mob, R, _solved(mob, _to_body(R, u_ext, mob.n_points)), kin)
+    motion = np.concatenate([np.asarray(velocity, float), np.asarray(angular_velocity, float)])
+    return solve_surface(mob, state, _lab_flow(u_ext, mob.n_points), motion=motion).forces
 
 
 def solve_free(
@@ -299,11 +325,9 @@ def solve_free(
     on the fluid (n, 3) g um/s^2, under the external ``force`` (g um/s^2) and ``torque``
     about its centre (g um^2/s^2) on it, in the flow ``u_ext`` (n, 3) um/s of the other
     sources at its surface points (None: at rest).  One solve; see the module docstring."""
-    R = state.rotation
-    y = _solved(mob, _to_body(R, u_ext, mob.n_points))
-    load = np.concatenate([np.asarray(force, float) @ R, np.asarray(torque, float) @ R])
-    kin = mob.mobility @ (load + mob.rigid.T @ y)
-    return R @ kin[:3], R @ kin[3:], _forces(mob, R, y, kin)
+    load = np.concatenate([np.asarray(force, float), np.asarray(torque, float)])
+    s = solve_surface(mob, state, _lab_flow(u_ext, mob.n_points), load=load)
+    return s.velocity, s.angular_velocity, s.forces
 
 
 def body_source(mob: BodyMobility, state: BodyState, forces: np.ndarray) -> Source:

@@ -13,7 +13,7 @@ their triads turned by the motors' angles relative to the body, and their loads 
 motors' reactions) are the body's external load, beside ``Scene.body_force`` and
 ``Scene.body_torque``.  The body's surface of regularized Stokeslets then takes the flow of
 the nodes at its points and moves rigidly: free, at the velocity and angular velocity of
-zero total force and torque (:func:`flagsim.dynamics.body.solve_free`), or held fixed.
+zero total force and torque (:func:`flagsim.dynamics.body.solve_surface`), or held fixed.
 Its surface forces enter the flow of the nodes as one more source; :meth:`Model.rates`
 returns the body's (U, W) as a fourth rate, which the steppers integrate with the nodes
 (:meth:`Model.advance_body`).  The swimmer's fluid then receives no net force or torque but
@@ -40,16 +40,14 @@ from flagsim.dynamics.body import (
     far_sources,
     from_far_sources,
     gather_load,
-    solve_free,
-    surface_forces,
-    surface_points,
+    solve_surface,
 )
 from flagsim.kernels.contact import (
     add_repulsion,
     boxes_within,
     close_pairs,
 )
-from flagsim.kernels.rigid import add_rigid_motion, moment_sum
+from flagsim.kernels.rigid import add_rigid_motion, moment_sum, place
 from flagsim.kernels.rod import energies, hold_motors, load_jacobian, loads
 from flagsim.kernels.stokes import rs_sums, rs_u_soa, rs_uw_soa
 from flagsim.model.motor import cell_body, drive_acceleration, line_drag
@@ -255,6 +253,7 @@ class Model:
             self.body_points = np.zeros((n, 3))  # where they act, um
             self.body_kinematics = np.zeros(6)  # U um/s, W rad/s of the last solve
             self.far = np.zeros(scene.n_nodes, dtype=bool)  # nodes its far field serves
+            self._surface = (np.zeros((3, n), self._dtype), np.zeros((3, n), self._dtype))
             self.reaction = (np.zeros((self._held.size, 3)), np.zeros((self._held.size, 3)))
 
     def polymorph_state(self) -> np.ndarray:
@@ -347,49 +346,47 @@ class Model:
         """The body's surface forces and (U, W) in the flow of the nodes' last loads (``nodes``:
         their positions, forces and torques, (3, N) each in the sums' precision), under the
         motors' reactions and the external load (``body_forces``, ``body_kinematics``)."""
-        sc, mob, pose = self.scene, self.mobility, state.body
-        at = surface_points(mob, pose)
-        self.far = far_nodes(mob, pose, state.X)
-        u_ext = self._velocity_of_nodes(at, nodes, ~self.far)
+        sc, mob, pose, dtype = self.scene, self.mobility, state.body, self._dtype
+        at, at_soa = np.empty((mob.n_points, 3)), np.empty((3, mob.n_points), dtype)
+        place(mob.points, pose.center, pose.rotation, at, at_soa)
+        if mob.far is not None:
+            self.far = far_nodes(mob, pose, state.X)
+        u = self._velocity_of_nodes(at_soa, nodes, self._near())
         if self.far.any():
-            u_far = self._velocity_of_nodes(far_source_points(mob, pose), nodes, self.far)
-            u_ext += from_far_sources(mob, pose, u_far)
+            at_far = _soa(far_source_points(mob, pose), dtype)
+            u += from_far_sources(mob, pose, self._velocity_of_nodes(at_far, nodes, self.far).T).T
         force, torque = gather_load(pose.center, state.X[self._held], *self.reaction)
-        force = force + np.asarray(sc.body_force, float)
-        torque = torque + np.asarray(sc.body_torque, float)
-        if sc.body_free:
-            U, W, forces = solve_free(mob, pose, u_ext, force, torque)
-        else:
-            U, W = np.zeros(3), np.zeros(3)
-            forces = surface_forces(mob, pose, u_ext, U, W)
-        self.body_points, self.body_forces = at, forces
-        self.body_kinematics = np.concatenate([U, W])
+        load = np.concatenate([force + sc.body_force, torque + sc.body_torque])
+        solve = solve_surface(mob, pose, u, load=load if sc.body_free else None)
+        self.body_points, self.body_forces, self._surface = at, solve.forces, (at_soa, solve.soa)
+        self.body_kinematics = np.concatenate([solve.velocity, solve.angular_velocity])
 
-    def _velocity_of_nodes(self, at: np.ndarray, nodes: tuple, which: np.ndarray) -> np.ndarray:
-        """Velocity (n, 3) um/s at the points ``at`` (n, 3) of the nodes ``which`` (a mask) of
-        ``nodes`` (as :meth:`_solve_body`'s), summed in the sums' precision."""
-        dtype, sc = self._dtype, self.scene
-        u = np.zeros((3, at.shape[0]), dtype)
-        if which.any():
-            k = _rows(which)
-            source = [a[:, k] for a in nodes]
-            rs_u_soa(_soa(at, dtype), *source, sc.eps, sc.fluid.viscosity, u)
-        return u.T.astype(np.float64)
+    def _near(self) -> np.ndarray | slice:
+        """The nodes the body's own surface serves (all but its far sources')."""
+        return slice(None) if self.mobility.far is None else _rows(~self.far)
+
+    def _velocity_of_nodes(self, at: np.ndarray, nodes: tuple, k: np.ndarray | slice) -> np.ndarray:
+        """Velocity (3, n) um/s at the points ``at`` (3, n) of the nodes ``k`` (a mask or a
+        slice) of ``nodes`` (as :meth:`_solve_body`'s), in the sums' precision."""
+        sc = self.scene
+        u = np.zeros(at.shape, self._dtype)
+        rs_u_soa(at, *(a[:, k] for a in nodes), sc.eps, sc.fluid.viscosity, u)
+        return u
 
     def _add_surface_flow(self, state: State, x: np.ndarray, uw: np.ndarray) -> None:
         """uw (6, N) += (u, w) at the nodes x (3, N) of the body's surface forces of the last
         solve: the surface's own sums at the nodes near it, its equivalent sources' at the
         far ones (:func:`flagsim.dynamics.body.far_field`), in the sums' precision."""
         dtype, mob = self._dtype, self.mobility
-        groups = [(~self.far, (self.body_points, self.body_forces, None, mob.eps))]
+        groups = [(self._near(), *self._surface, mob.eps)]
         if self.far.any():
-            groups.append((self.far, far_sources(mob, state.body, self.body_forces)))
-        for which, (at, g, _, blob) in groups:
-            if which.any():
-                k = _rows(which)
-                part = np.empty((6, int(which.sum())), dtype)
-                rs_uw_soa(x[:, k], _soa(at, dtype), _soa(g, dtype), None, blob, mob.mu, part)
-                uw[:, k] += part
+            at, g, _, blob = far_sources(mob, state.body, self.body_forces)
+            groups.append((self.far, _soa(at, dtype), _soa(g, dtype), blob))
+        for k, at, g, blob in groups:
+            targets = x[:, k]
+            part = np.empty((6, targets.shape[1]), dtype)
+            rs_uw_soa(targets, at, g, None, blob, mob.mu, part)
+            uw[:, k] += part
 
     def load_parts(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         """The last :meth:`loads` (g, m) split by what applies them: "motor" (the motor

@@ -96,3 +96,76 @@ def add_rigid_motion(velocity, angular_velocity, center, at, h, dq):  # pragma: 
         dq[k, 3] += h * wx
         dq[k, 4] += h * wy
         dq[k, 5] += h * wz
+
+
+@nb.njit(**_JIT)
+def place(points, center, R, lab, soa):  # pragma: no cover - compiled
+    """Body-frame ``points`` (n, 3) um in the lab frame, c + R p: into ``lab`` (n, 3) and, in
+    its own dtype (the flow sums' precision), ``soa`` (3, n)."""
+    for i in range(points.shape[0]):
+        for a in range(3):
+            x = center[a] + R[a, 0] * points[i, 0] + R[a, 1] * points[i, 1] + R[a, 2] * points[i, 2]
+            lab[i, a] = x
+            soa[a, i] = x
+
+
+@nb.njit(**_JIT)
+def to_body_frame(u, R, out):  # pragma: no cover - compiled
+    """out (3n,) <- R^T u_i, node-major, of the lab-frame velocities u (3, n): the flow at a
+    body's points in its frame (in out's dtype, for the product with its inverse mobility)."""
+    for i in range(u.shape[1]):
+        for a in range(3):
+            out[3 * i + a] = R[0, a] * u[0, i] + R[1, a] * u[1, i] + R[2, a] * u[2, i]
+
+
+@nb.njit(**_JIT)
+def rigid_solution(points, y, mk, mobility, R, load, motion, free, forces, soa):  # pragma: no cover
+    """A rigid body's motion and surface forces from y = M^-1 u_ext (3n,), body frame.
+
+    ``points`` (n, 3) body frame, ``mk`` = M^-1 K (3n, 6), ``mobility`` (6, 6) the inverse
+    of K^T M^-1 K, R the body's rotation.  ``free``: (U, W) = mobility ((F, T) + K^T y),
+    ``load`` = (F, T) lab frame about the centre; otherwise ``motion`` = (U, W) lab frame,
+    prescribed.  The surface forces g = M^-1 K (U, W) - y go into ``forces`` (n, 3) lab frame
+    and ``soa`` (3, n) in its dtype.  Returns (U, W) (6,), lab frame.  K^T y = (sum y_i, sum
+    p_i x y_i): the force and torque that hold the points still against u_ext."""
+    n = points.shape[0]
+    kb = np.zeros(6)
+    if free:
+        b = np.zeros(6)
+        for i in range(n):
+            y0, y1, y2 = y[3 * i], y[3 * i + 1], y[3 * i + 2]
+            px, py, pz = points[i, 0], points[i, 1], points[i, 2]
+            b[0] += y0
+            b[1] += y1
+            b[2] += y2
+            b[3] += py * y2 - pz * y1
+            b[4] += pz * y0 - px * y2
+            b[5] += px * y1 - py * y0
+        for a in range(3):  # the load in the body frame: R^T (F, T)
+            for c in range(3):
+                b[a] += R[c, a] * load[c]
+                b[3 + a] += R[c, a] * load[3 + c]
+        for a in range(6):
+            for c in range(6):
+                kb[a] += mobility[a, c] * b[c]
+    else:
+        for a in range(3):
+            for c in range(3):
+                kb[a] += R[c, a] * motion[c]
+                kb[3 + a] += R[c, a] * motion[3 + c]
+    g = np.empty(3)
+    for i in range(n):
+        for a in range(3):
+            s = -y[3 * i + a]
+            for c in range(6):
+                s += mk[3 * i + a, c] * kb[c]
+            g[a] = s
+        for a in range(3):
+            f = R[a, 0] * g[0] + R[a, 1] * g[1] + R[a, 2] * g[2]
+            forces[i, a] = f
+            soa[a, i] = f
+    out = np.empty(6)
+    for a in range(3):
+        out[a] = R[a, 0] * kb[0] + R[a, 1] * kb[1] + R[a, 2] * kb[2]
+        out[3 + a] = R[a, 0] * kb[3] + R[a, 1] * kb[4] + R[a, 2] * kb[5]
+    return out
