@@ -45,7 +45,9 @@ def add_arguments(p) -> None:
 
 
 def run(sizes=(303, 1212, 4000), repeats: int = 7, numpy: bool = False, backend: str = "cpu"):
-    """A row per size: pairs/s of the u-and-w and u-only sums, float32's, and their ratios."""
+    """A row per size: pairs/s of the u-and-w and u-only sums, float32's, and their ratios
+    (the last: float32 u and w from sources of force only, a body's surface, over the same
+    sums with torques)."""
     rng = np.random.default_rng(0)
     rows = []
     for n in sizes:
@@ -61,6 +63,10 @@ def run(sizes=(303, 1212, 4000), repeats: int = 7, numpy: bool = False, backend:
             lambda: rs_uw_soa(x32, x32, g32, m32, 0.105, 1e-6, out32),  # noqa: B023
             repeats,
         )
+        t_32f = median_time(  # a surface's sources: forces only (m None)
+            lambda: rs_uw_soa(x32, x32, g32, None, 0.105, 1e-6, out32),  # noqa: B023
+            repeats,
+        )
         row = {
             "n": n,
             "pairs": n * n,
@@ -68,6 +74,7 @@ def run(sizes=(303, 1212, 4000), repeats: int = 7, numpy: bool = False, backend:
             "u_pairs_per_s": n * n / t_u,
             "uw_float32_pairs_per_s": n * n / t_32,
             "float32_speedup": t_uw / t_32,
+            "float32_forces_only_over_with_torques": t_32f / t_32,
         }
         if backend == "cuda":
             row.update(_cuda_row(x, g, m, repeats, t_uw))

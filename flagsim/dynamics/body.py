@@ -31,7 +31,7 @@ swimmer is force- and torque-free.  One explicit step of body and flagella:
 2. the rods' loads; the motor nodes' loads become F, T (:func:`gather_load`) and leave the
    nodes (as :meth:`flagsim.dynamics.rhs.Model.loads` does for its tethered body);
 3. u_ext = :func:`induced_velocity` at :func:`surface_points` from the nodes' loads;
-4. :func:`solve_free` gives U, W and the surface forces;
+4. :func:`solve_surface` gives U, W and the surface forces;
 5. the nodes move with their own flow plus :func:`body_flow`, the motor nodes with
    :func:`mount_motion`, the body by :func:`advance_body`.
 
