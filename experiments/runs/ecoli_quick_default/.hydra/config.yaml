@@ -133,5 +133,5 @@ stop:
   bundled_for: null
   bundle_distance: 0.5
 t_end: 1.0
-resume: false
+resume: true
 branch_from: null

@@ -127,10 +127,11 @@ hydra:
     - experiment=ecoli
     - resolution=quick
     - output.progress=false
+    - resume=true
   job:
     name: flagsim
     chdir: null
-    override_dirname: experiment=ecoli,output.progress=false,resolution=quick
+    override_dirname: experiment=ecoli,output.progress=false,resolution=quick,resume=true
     id: ???
     num: ???
     config_name: config
@@ -144,7 +145,7 @@ hydra:
   runtime:
     version: 1.3.8
     version_base: '1.3'
-    cwd: /tmp
+    cwd: /work/main
     config_sources:
     - path: hydra.conf
       schema: pkg

@@ -1,3 +1,4 @@
 - experiment=ecoli
 - resolution=quick
 - output.progress=false
+- resume=true
