@@ -103,11 +103,11 @@ class BodyMobility:
     """The body's surface and its factored self-mobility, in the body frame.
 
     ``points`` (n, 3) um and ``weights`` (n,) um^2 of :func:`flagsim.model.body.surface`;
-    ``eps`` the blob (um), ``mu`` the viscosity (g/(um s)); ``factor`` M's Cholesky factor;
-    ``rigid`` = K (3n, 6) of :func:`rigid_map`; ``mk`` = M^-1 K (3n, 6); ``resistance`` =
-    K^T M^-1 K (6, 6): (force, torque about the centre) of the rigid motion (U, W) in a
-    fluid at rest; ``mobility`` its inverse, (U, W) of a (force, torque); ``inverse`` M^-1
-    (3n, 3n) in ``precision``'s dtype, Fortran order (the step reads its lower triangle).
+    ``eps`` the blob (um), ``mu`` the viscosity (g/(um s)); ``mk`` = M^-1 K (3n, 6), K of
+    :func:`rigid_map`; ``resistance`` = K^T M^-1 K (6, 6): (force, torque about the centre)
+    of the rigid motion (U, W) in a fluid at rest; ``mobility`` its inverse, (U, W) of a
+    (force, torque); ``inverse`` M^-1 (3n, 3n) in ``precision``'s dtype, Fortran order (the
+    step reads its lower triangle).
     """
 
     body: Body
@@ -115,8 +115,6 @@ class BodyMobility:
     points: np.ndarray
     weights: np.ndarray
     eps: float
-    factor: tuple[np.ndarray, bool]
-    rigid: np.ndarray
     mk: np.ndarray
     resistance: np.ndarray
     mobility: np.ndarray
@@ -235,8 +233,6 @@ def body_mobility(body: Body, mu: float, precision: str = "float64") -> BodyMobi
         points=s.points,
         weights=s.weights,
         eps=body.blob,
-        factor=factor,
-        rigid=K,
         mk=mk,
         resistance=resistance,
         mobility=np.linalg.inv(resistance),

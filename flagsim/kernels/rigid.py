@@ -1,5 +1,7 @@
 """A rigid body's small-vector algebra: quaternions, the load it gathers from points, the
-motion it gives them.
+motion it gives them, and a cell body's solve around the product with its inverse mobility
+(its points into the lab frame, the flow at them into the body frame, its motion and
+surface forces out: :func:`flagsim.dynamics.body.solve_surface`).
 
 A cell body's step does a few dozen of these on 3- and 4-vectors; compiled, each costs one
 call, where numpy's overhead on such small arrays cost many times their arithmetic.
